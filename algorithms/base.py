@@ -1,0 +1,102 @@
+"""The ask/tell Algorithm contract and the small array helpers every optimizer shares.
+
+An algorithm is four pure functions over a frozen ``Params`` and a frozen ``State``
+(design/architecture.md, after evosax ``algorithms/base.py`` and optax ``_src/base.py``):
+
+- ``init(params, lower, upper, rng) -> (state, X0)``: the first population to evaluate;
+- ``ask(params, state, rng) -> (state, X)``: the next candidates;
+- ``tell(params, state, X, fitness) -> state``: what they cost;
+- ``best(state) -> (x, f)``: the best candidate seen so far.
+
+``params`` is passed explicitly (as evosax does) so that a ``State`` holds arrays only.
+The algorithm never calls the objective: the runner owns the loop and the evaluation
+counter. Every ``State`` carries two counters the runner reads:
+
+- ``iteration``: completed iterations (generations); 0 after the first ``tell``;
+- ``discarded``: rows the algorithm was told but threw away unseen. Only the exact,
+  speculative asynchronous best update (SPSO) discards; the runner reports those rows
+  apart from the algorithm's function evaluations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True, kw_only=True)
+class StateBase:
+    """The counters every algorithm state carries (see module docstring)."""
+
+    iteration: int = 0
+    discarded: int = 0
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One registry entry: the four functions, the Params type and a display label."""
+
+    name: str
+    label: str
+    Params: type
+    init: Callable[..., tuple[Any, np.ndarray]]
+    ask: Callable[..., tuple[Any, np.ndarray]]
+    tell: Callable[..., Any]
+    best: Callable[[Any], tuple[np.ndarray, float]]
+    reconstructed: bool = False
+
+
+# ---- parameter checks: bad input names the field and the allowed values -------------------
+
+
+def check_positive_int(owner: str, field: str, value: object, minimum: int = 1) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{owner}.{field}: expected an integer >= {minimum}, got {value!r}")
+
+
+def check_range(owner: str, field: str, value: object, low: float, high: float) -> None:
+    ok = isinstance(value, int | float | np.floating) and not isinstance(value, bool)
+    if not ok or not (low <= float(value) <= high):
+        raise ValueError(f"{owner}.{field}: expected a number in [{low}, {high}], got {value!r}")
+
+
+def check_choice(owner: str, field: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{owner}.{field}: expected one of {list(allowed)}, got {value!r}")
+
+
+# ---- array helpers shared by the PSO family and the evolutionary baselines ----------------
+
+
+def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
+                   n: int) -> np.ndarray:
+    """Eq. (7)/(8): 1_N (U - L) o R + 1_N L, with R ~ U[0, 1)^(n x D)."""
+    return lower + (upper - lower) * rng.random((n, lower.shape[0]))
+
+
+def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Eqs. (16c)/(18c): the masked bound replacement is exactly an elementwise clip."""
+    return np.minimum(np.maximum(X, lower), upper)
+
+
+def stable_order(fitness: np.ndarray) -> np.ndarray:
+    """Eq. (11a) with spec R4: stable ascending sort, so ties (all-inf included) keep index order."""
+    return np.argsort(fitness, kind="stable")
+
+
+def improve_personal_best(Xp: np.ndarray, Jp: np.ndarray, X: np.ndarray,
+                          J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (19): replace a personal best only on strict improvement, L_J = (J_X < J_p)."""
+    mask = J < Jp
+    return np.where(mask[:, None], X, Xp), np.where(mask, J, Jp)
+
+
+def as_bounds(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    if lower.shape != upper.shape or lower.ndim != 1 or np.any(lower > upper):
+        raise ValueError("bounds: lower and upper must be 1-D arrays of one shape with lower <= upper")
+    return lower, upper

@@ -1,0 +1,42 @@
+"""The Fermat-Weber location (geometric median) by Weiszfeld's iteration, eqs. (1)-(4), (13)-(14).
+
+Weiszfeld, Tohoku Math. J. 43 (1937) 355-386; used by FWL-PSO (Nguyen, Kwok, Ha, ASOC 2024, §2.1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
+                     iterations: int = 25, start: np.ndarray | None = None,
+                     tol: float | None = None) -> np.ndarray:
+    """Approximate argmin_Y sum_i eta_i ||X_i - Y||_2 (eq. 1) by ``iterations`` Weiszfeld steps.
+
+    ``points`` is (p, D), ``weights`` (p,) positive (eta_i = 1 when None). With ``start=None``
+    the iteration starts at the weighted centroid. When the estimate coincides with a point
+    (distance <= ``tol``), eq. (14)'s second branch applies: that point is returned, since
+    every point is a fixed point of the iteration. ``tol`` defaults to 1e-12 times the
+    points' spread (spec algorithms.md §3.5.2).
+    """
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[0] == 0:
+        raise ValueError(f"geometric_median: points must be a non-empty (p, D) array, got {P.shape}")
+    eta = np.ones(P.shape[0]) if weights is None else np.asarray(weights, dtype=np.float64)
+    if eta.shape != (P.shape[0],) or np.any(eta <= 0):
+        raise ValueError("geometric_median: weights must be positive, one per point")
+    if iterations < 0:
+        raise ValueError(f"geometric_median: iterations must be >= 0, got {iterations}")
+    spread = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+    tol = 1e-12 * max(spread, 1e-300) if tol is None else tol
+    # F_1: the weighted centroid, the standard Weiszfeld start (spec §3.5.1)
+    F = (eta @ P) / eta.sum() if start is None else np.asarray(start, dtype=np.float64).copy()
+    for _ in range(iterations):
+        d = np.linalg.norm(P - F, axis=1)
+        hit = np.flatnonzero(d <= tol)
+        if hit.size:  # eq. (14), second branch: F_j coincides with a point
+            return P[hit[0]].copy()
+        # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
+        inv = eta / d
+        F = (inv @ P) / inv.sum()
+    return F

@@ -1,0 +1,115 @@
+"""The one ask -> evaluate -> tell loop, and the one evaluation counter.
+
+After pymoo ``core/evaluator.py``: the algorithm never calls the objective; this module
+does, counts every row it evaluates, and records the best-so-far after every iteration.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from algorithms.base import Algorithm
+from problems.base import Problem
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Stop after ``iterations`` iterations or ``evaluations`` function evaluations, first hit.
+
+    Iterations are whole: a run under an evaluation budget stops at the end of the
+    iteration that reaches the budget, so it may pass it by less than one iteration's worth
+    (the curve records the evaluations at every iteration).
+    """
+
+    iterations: int | None = 150
+    evaluations: int | None = None
+
+    def __post_init__(self) -> None:
+        for field in ("iterations", "evaluations"):
+            value = getattr(self, field)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                      or value <= 0):
+                raise ValueError(f"budget.{field}: expected a positive integer or null, "
+                                 f"got {value!r}")
+        if self.iterations is None and self.evaluations is None:
+            raise ValueError("budget: set iterations, evaluations or both")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    best_x: np.ndarray
+    best_f: float
+    evaluations: int              # the algorithm's function evaluations
+    evaluations_discarded: int    # rows evaluated speculatively and discarded unseen
+    iterations: int
+    wall_time: float              # seconds
+    curve: pd.DataFrame           # iteration, evaluations, best
+
+
+@dataclass
+class Counter:
+    """Rows the problem evaluated: the one evaluation counter."""
+
+    computed: int = 0
+
+    def evaluate(self, problem: Problem, X: np.ndarray) -> np.ndarray:
+        f = np.asarray(problem.evaluate(X), dtype=np.float64)
+        if f.shape != (X.shape[0],):
+            raise ValueError(f"problem {problem.name!r}: evaluate returned shape {f.shape}, "
+                             f"expected ({X.shape[0]},)")
+        if np.isnan(f).any():
+            raise ValueError(f"problem {problem.name!r}: evaluate returned NaN")
+        self.computed += X.shape[0]
+        return f
+
+
+def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Generator,
+          counter: Counter) -> Any:
+    """Initialise the algorithm and tell it its first population."""
+    lower, upper = problem.bounds
+    state, X = algorithm.init(params, lower, upper, rng)
+    return algorithm.tell(params, state, X, counter.evaluate(problem, X))
+
+
+def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
+            rng: np.random.Generator, counter: Counter) -> Any:
+    """Ask, evaluate and tell until the algorithm completes one more iteration."""
+    target = state.iteration + 1
+    while state.iteration < target:
+        state, X = algorithm.ask(params, state, rng)
+        state = algorithm.tell(params, state, X, counter.evaluate(problem, X))
+    return state
+
+
+def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
+        rng: np.random.Generator) -> RunResult:
+    """One optimisation run; the best-so-far is recorded after every iteration."""
+    t0 = time.perf_counter()
+    counter = Counter()
+    state = start(algorithm, params, problem, rng, counter)
+    iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
+        [algorithm.best(state)[1]]
+    while not _spent(budget, state.iteration, evaluations[-1]):
+        state = iterate(algorithm, params, state, problem, rng, counter)
+        iterations.append(state.iteration)
+        evaluations.append(counter.computed - state.discarded)
+        bests.append(algorithm.best(state)[1])
+    best_x, best_f = algorithm.best(state)
+    curve = pd.DataFrame({"iteration": np.array(iterations, dtype=np.int64),
+                          "evaluations": np.array(evaluations, dtype=np.int64),
+                          "best": np.array(bests, dtype=np.float64)})
+    return RunResult(best_x=np.asarray(best_x, dtype=np.float64).copy(), best_f=float(best_f),
+                     evaluations=evaluations[-1], evaluations_discarded=int(state.discarded),
+                     iterations=int(state.iteration), wall_time=time.perf_counter() - t0,
+                     curve=curve)
+
+
+def _spent(budget: Budget, iteration: int, evaluations: int) -> bool:
+    if budget.iterations is not None and iteration >= budget.iterations:
+        return True
+    return budget.evaluations is not None and evaluations >= budget.evaluations
