@@ -22,3 +22,14 @@ def get_algorithm(name: str) -> Algorithm:
         return ALGORITHMS[name]
     except KeyError:
         raise ValueError(f"algorithm: unknown name {name!r}; known: {sorted(ALGORITHMS)}") from None
+
+
+def build_params(name: str, fields: dict | None = None) -> object:
+    """The algorithm's frozen Params from config fields; an unknown field names the allowed ones."""
+    algorithm = get_algorithm(name)
+    allowed = set(algorithm.Params.__dataclass_fields__)
+    unknown = sorted(set(fields or {}) - allowed)
+    if unknown:
+        raise ValueError(f"algorithm.params: unknown field(s) {unknown} for {name!r}; "
+                         f"allowed: {sorted(allowed)}")
+    return algorithm.Params(**(fields or {}))

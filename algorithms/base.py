@@ -83,7 +83,7 @@ def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarr
 
 
 def stable_order(fitness: np.ndarray) -> np.ndarray:
-    """Eq. (11a) with spec R4: stable ascending sort, so ties (all-inf included) keep index order."""
+    """Eq. (11a), spec R4: a stable ascending sort; ties (all-inf too) keep index order."""
     return np.argsort(fitness, kind="stable")
 
 
@@ -98,5 +98,6 @@ def as_bounds(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndar
     lower = np.asarray(lower, dtype=np.float64)
     upper = np.asarray(upper, dtype=np.float64)
     if lower.shape != upper.shape or lower.ndim != 1 or np.any(lower > upper):
-        raise ValueError("bounds: lower and upper must be 1-D arrays of one shape with lower <= upper")
+        raise ValueError("bounds: lower and upper must be 1-D arrays of one shape, "
+                         "with lower <= upper")
     return lower, upper

@@ -21,7 +21,8 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     """
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 2 or P.shape[0] == 0:
-        raise ValueError(f"geometric_median: points must be a non-empty (p, D) array, got {P.shape}")
+        raise ValueError(f"geometric_median: points must be a non-empty (p, D) array, "
+                         f"got {P.shape}")
     eta = np.ones(P.shape[0]) if weights is None else np.asarray(weights, dtype=np.float64)
     if eta.shape != (P.shape[0],) or np.any(eta <= 0):
         raise ValueError("geometric_median: weights must be positive, one per point")

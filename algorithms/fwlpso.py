@@ -31,7 +31,7 @@ class Params(pso.Params):
     elite_count: int = 25                 # p = 0.05 N (Table 1)
     weiszfeld_iterations: int = 25        # N_f (Table 1)
     weiszfeld_start: str = "centroid"     # F_1 "any point" (§2.2 iii): centroid | previous
-    elite_pool: str = "all"               # eq. (11c) literal "all"; "finite": drop inf elites if any finite
+    elite_pool: str = "all"               # eq. (11c) literally; "finite": drop inf elites
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -94,7 +94,8 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
     # position initialisation, eq. (7)
     X = uniform_in_box(rng, lower, upper, n)
     # velocity initialisation, eq. (8) (or zeros, as the SPSO code does)
-    V = uniform_in_box(rng, -vmax, vmax, n) if params.initial_velocity == "uniform" else np.zeros_like(X)
+    uniform = params.initial_velocity == "uniform"
+    V = uniform_in_box(rng, -vmax, vmax, n) if uniform else np.zeros_like(X)
     state = State(lower=lower, upper=upper, vmax=vmax, X=X, V=V, Xp=X, Jp=np.full(n, np.inf),
                   best_x=X[0], best_f=np.inf, attractor=X[0], w=params.inertia)
     return state, X

@@ -1,0 +1,173 @@
+"""DE: differential evolution, DE/rand/1/bin.
+
+R. Storn, K. Price, "Differential evolution - a simple and efficient heuristic for global
+optimization over continuous spaces", J. Global Optimization 11 (1997) 341-359 (most likely
+the FWL-PSO paper's baseline "DE [45]"), with the defaults of the Yarpiz YPEA107 code that
+the paper's code lineage is built on (spec algorithms.md §9.2): a scale vector
+beta ~ U(0.2, 0.8)^D redrawn per mutant, pCR = 0.2, clipping after mutation, strict "<"
+selection and in-place (asynchronous) replacement.
+
+In-place replacement is exact and batched. A generation's donors and randoms are drawn up
+front; the targets are then asked for in chunks, and a chunk ends just before the first
+target whose donors include an earlier target of the same chunk. No trial in a chunk can
+then depend on another's selection, so the result equals the particle-by-particle loop with
+exactly N evaluations per generation (no speculation, nothing discarded); the cost is about
+sqrt(pi N / 6) ~ 16 rows per ask at N = 500, i.e. ~30 evaluate calls per generation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from algorithms.base import (
+    Algorithm,
+    StateBase,
+    as_bounds,
+    check_choice,
+    check_positive_int,
+    check_range,
+    clip_to_box,
+    stable_order,
+    uniform_in_box,
+)
+
+
+@dataclass(frozen=True)
+class Params:
+    population_size: int = 500            # nPop (FWL-PSO Table 1 N; needs >= 4 for a, b, c != i)
+    scale_min: float = 0.2                # beta_min: beta ~ U(beta_min, beta_max)^D (YPEA107)
+    scale_max: float = 0.8                # beta_max (F = 0.5 fixed: scale_min = scale_max = 0.5)
+    crossover_rate: float = 0.2           # pCR (YPEA107; Storn-Price / PlatEMO CR = 0.9)
+    selection: str = "strict"             # "strict": f(u) < f(x) (YPEA107); "non_strict": <= (§9.1)
+    replacement: str = "in_place"         # "in_place" (YPEA107, asynchronous) | "generational"
+
+    def __post_init__(self) -> None:
+        check_positive_int("de", "population_size", self.population_size, 4)
+        check_range("de", "scale_min", self.scale_min, 0.0, 2.0)
+        check_range("de", "scale_max", self.scale_max, 0.0, 2.0)
+        if self.scale_min > self.scale_max:
+            raise ValueError(f"de.scale_min: must be <= scale_max ({self.scale_max}), "
+                             f"got {self.scale_min}")
+        check_range("de", "crossover_rate", self.crossover_rate, 0.0, 1.0)
+        check_choice("de", "selection", self.selection, ("strict", "non_strict"))
+        check_choice("de", "replacement", self.replacement, ("in_place", "generational"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class State(StateBase):
+    lower: np.ndarray
+    upper: np.ndarray
+    X: np.ndarray                         # population (N, D)
+    fitness: np.ndarray                   # its costs (N,)
+    best_x: np.ndarray                    # BestSol.Position
+    best_f: float                         # BestSol.Cost
+    initialised: bool = False             # False until the first population has been told
+    cursor: int = 0                       # in-place mode: first target of the next chunk
+    donors: np.ndarray | None = None      # this generation's (a, b, c) per target, (N, 3)
+    scale: np.ndarray | None = None       # this generation's beta per target, (N, D)
+    cross: np.ndarray | None = None       # this generation's crossover mask, (N, D)
+    pending: slice | None = None          # the targets whose trials were last asked
+
+
+def init(params: Params, lower: np.ndarray, upper: np.ndarray,
+         rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    lower, upper = as_bounds(lower, upper)
+    # uniform initial population in the box (as eq. 7)
+    X = uniform_in_box(rng, lower, upper, params.population_size)
+    state = State(lower=lower, upper=upper, X=X, fitness=np.full(X.shape[0], np.inf),
+                  best_x=X[0], best_f=np.inf)
+    return state, X
+
+
+def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    n = state.X.shape[0]
+    if state.cursor == 0:  # a new generation: all its donors and randoms, drawn up front
+        donors, scale, cross = draw_generation(params, n, state.X.shape[1], rng)
+        state = replace(state, donors=donors, scale=scale, cross=cross)
+    if params.replacement == "generational":
+        rows = slice(0, n)
+    else:
+        rows = slice(state.cursor, chunk_end(state.donors, state.cursor))
+    U = trial_vectors(state.X, rows, state.donors, state.scale, state.cross,
+                      state.lower, state.upper)
+    return replace(state, pending=rows), U
+
+
+def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
+    fitness = np.asarray(fitness, dtype=np.float64)
+    if not state.initialised:
+        first = stable_order(fitness)[0]
+        return replace(state, X=X, fitness=fitness, best_x=X[first],
+                       best_f=float(fitness[first]), initialised=True)
+    rows = state.pending
+    # greedy selection: strict "<" (YPEA107) or "<=" (Storn's code)
+    old = state.fitness[rows]
+    accept = fitness < old if params.selection == "strict" else fitness <= old
+    P, J = state.X.copy(), state.fitness.copy()
+    P[rows] = np.where(accept[:, None], X, P[rows])
+    J[rows] = np.where(accept, fitness, old)
+    state = replace(state, X=P, fitness=J, pending=None, cursor=rows.stop)
+    # best solution: the first trial of the chunk that beats it (strict "<", YPEA107)
+    first = stable_order(fitness)[0]
+    if fitness[first] < state.best_f:
+        state = replace(state, best_x=X[first], best_f=float(fitness[first]))
+    if state.cursor == P.shape[0]:
+        state = replace(state, cursor=0, donors=None, scale=None, cross=None,
+                        iteration=state.iteration + 1)
+    return state
+
+
+def best(state: State) -> tuple[np.ndarray, float]:
+    return state.best_x, float(state.best_f)
+
+
+def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
+    """(n, k) indices: row i holds k distinct values of {0..n-1} \\ {i}, uniformly drawn.
+
+    Value j is drawn from the n - 1 - j candidates left, then shifted past the indices
+    already taken (i and the earlier draws) in ascending order.
+    """
+    taken = np.arange(n)[:, None]
+    for j in range(k):  # k (= 3) draws, each vectorised over the population
+        r = rng.integers(0, n - 1 - j, size=n)
+        for col in np.sort(taken, axis=1).T:  # ascending: each skip may expose the next
+            r = r + (r >= col)
+        taken = np.column_stack([taken, r])
+    return taken[:, 1:]
+
+
+def draw_generation(params: Params, n: int, dim: int,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One generation's randoms, in this order: donors, beta, crossover mask (with j_rand)."""
+    # donors a, b, c distinct and != i (DE/rand/1)
+    donors = distinct_others(rng, n, 3)
+    # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
+    scale = rng.uniform(params.scale_min, params.scale_max, size=(n, dim))
+    # binomial crossover: take the mutant where U[0,1) <= pCR, and always at j_rand (§9.1)
+    cross = rng.random((n, dim)) <= params.crossover_rate
+    cross[np.arange(n), rng.integers(0, dim, size=n)] = True
+    return donors, scale, cross
+
+
+def chunk_end(donors: np.ndarray, start: int) -> int:
+    """The end of the chunk from ``start``: before the first target with a donor in [start, i)."""
+    i = np.arange(start, donors.shape[0])
+    depends = ((donors[start:] >= start) & (donors[start:] < i[:, None])).any(axis=1)
+    hits = np.flatnonzero(depends)
+    return int(i[hits[0]]) if hits.size else donors.shape[0]
+
+
+def trial_vectors(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,
+                  cross: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Trials u_i of the targets in ``rows`` against the population ``X`` (§9.1)."""
+    a, b, c = donors[rows].T
+    # mutation y = x_a + beta o (x_b - x_c), clipped to the box (YPEA107)
+    Y = clip_to_box(X[a] + scale[rows] * (X[b] - X[c]), lower, upper)
+    # binomial crossover with the target
+    return np.where(cross[rows], Y, X[rows])
+
+
+ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell,
+                      best=best)

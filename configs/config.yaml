@@ -1,0 +1,36 @@
+# The one top-level config. Groups mirror the code: algorithm/ (algorithms/), problem/
+# (problems/), game/ (the façade solver), experiment/ (sweeps over them).
+defaults:
+  - algorithm: fwlpso
+  - problem: e1
+  - game: default
+  - _self_
+  - experiment: null
+  - override hydra/job_logging: disabled
+  - override hydra/hydra_logging: disabled
+
+experiment_name: single      # results go to ${results_dir}/${experiment_name}/
+variant: default             # a sweep variant's name (sensitivity values, ...)
+seed: 0                      # one run's seed (experiments.run without -m)
+budget:
+  iterations: 150            # T_m (Table 1)
+  evaluations: null          # or a function-evaluation budget (equal_fe)
+data_dir: null               # DEM directory; else $UAVBENCH_DATA_DIR, else ~/.cache/uavbench/dem
+results_dir: results
+n_jobs: 2                    # experiments.sweep workers (-1: every core)
+progress: true
+
+sweep:                       # the grid of experiments.sweep and of `experiments.run -m` cells
+  algorithms: [fwlpso]
+  problems: [e1]
+  seeds: null               # a list, or {start: 0, stop: 50}
+  variants: {default: []}    # name -> extra overrides (sensitivity values, ...)
+  algorithm_overrides: {}     # algorithm -> extra overrides (schedule horizons, ...)
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .
+  sweep:
+    dir: ${results_dir}/hydra-multirun/${experiment_name}
+    subdir: ${hydra.job.num}

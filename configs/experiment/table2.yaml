@@ -1,0 +1,25 @@
+# @package _global_
+# The paper's §4.1 protocol (Table 2, Figs. 4-5): 8 algorithms x scenarios 1-4 x seeds 0-49,
+# N = 500, T_m = 150 iterations each (equal iterations, as the paper; see equal_fe).
+#   python -m experiments.sweep experiment=table2          # this machine, one pool of runs
+#   python -m experiments.run -m experiment=table2         # Hydra multirun, one job per cell
+defaults:
+  - override /hydra/launcher: joblib
+
+experiment_name: table2
+budget:
+  iterations: 150
+  evaluations: null
+sweep:
+  algorithms: [de, ga, pso, spso, llso, tpcso, acvdepso, fwlpso]
+  problems: [s1, s2, s3, s4]
+  seeds: {start: 0, stop: 50}
+  variants: {default: []}
+
+hydra:
+  launcher:
+    n_jobs: 2
+  sweeper:
+    params:
+      algorithm: de,ga,pso,spso,llso,tpcso,acvdepso,fwlpso
+      problem: s1,s2,s3,s4

@@ -1,0 +1,5 @@
+kind: sphere
+name: sphere
+dim: 30
+lower_bound: -5.12
+upper_bound: 5.12

@@ -1,0 +1,106 @@
+"""Run specs: the plain, resolved description of one run, and how one is executed.
+
+A spec is a dict (picklable, so any worker can take it) with the fields ``experiment``,
+``variant``, ``algorithm``, ``params`` (the resolved Params), ``encoding``, ``problem``
+(the problem's config fields), ``seed``, ``budget``, optionally ``game`` (façade) and
+``results_dir``. The same spec gives the same numbers in any process: its generator is
+``run_rng(seed, algorithm, problem name)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from algorithms import build_params, get_algorithm
+from experiments import store
+from experiments.runner import Budget, run
+from experiments.seeding import run_rng
+from problems import build_problem
+
+
+def make_specs(cfg: DictConfig, seeds: list[int] | None = None) -> list[dict]:
+    """The specs of one (algorithm, problem, variant) cell for ``seeds`` (default: cfg's)."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    algorithm = container["algorithm"]
+    name = algorithm["name"]
+    params = dataclasses.asdict(build_params(name, algorithm.get("params") or {}))
+    budget = dict(container["budget"])
+    Budget(**budget)  # refuse a bad budget before any run starts
+    if seeds is None:
+        seeds = container.get("seeds") or [container["seed"]]
+    check_seeds(seeds)
+    base = {
+        "experiment": container.get("experiment_name", "single"),
+        "variant": container.get("variant") or "default",
+        "algorithm": name,
+        "params": params,
+        "encoding": algorithm.get("encoding"),
+        "problem": container["problem"],
+        "budget": budget,
+        "results_dir": str(container.get("results_dir", "results")),
+    }
+    if container["problem"].get("kind") == "facade":
+        base["game"] = container.get("game") or {}
+    return [{**base, "seed": int(seed)} for seed in seeds]
+
+
+def check_seeds(seeds: list) -> None:
+    for seed in seeds:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ValueError(f"seeds: expected non-negative integers, got {seed!r}")
+    if len(set(seeds)) != len(seeds):
+        duplicates = sorted({s for s in seeds if list(seeds).count(s) > 1})
+        raise ValueError(f"seeds: duplicate seeds {duplicates}")
+
+
+def execute(spec: dict) -> tuple[dict, bool]:
+    """Run ``spec`` unless its directory is done; returns (summary row, was it cached)."""
+    directory = store.run_dir(Path(spec["results_dir"]), spec)
+    if store.is_done(directory):
+        return store.read_summary(directory), True
+    keyed = {k: v for k, v in spec.items() if k != "results_dir"}
+    fill = _fill_facade if spec["problem"].get("kind") == "facade" else _fill_single
+    return store.write_run(directory, keyed, lambda tmp: fill(keyed, tmp)), False
+
+
+def _fill_single(spec: dict, directory: Path) -> dict:
+    algorithm = get_algorithm(spec["algorithm"])
+    params = algorithm.Params(**spec["params"])
+    problem = build_problem(spec["problem"], spec["encoding"])
+    rng = run_rng(spec["seed"], spec["algorithm"], problem.name)
+    result = run(algorithm, params, problem, Budget(**spec["budget"]), rng)
+    result.curve.to_parquet(directory / "curve.parquet", index=False)
+    terms = {f"term_{k}": float(np.asarray(v)[0])
+             for k, v in problem.terms(result.best_x[None, :]).items()}
+    return {
+        "experiment": spec["experiment"], "variant": spec["variant"],
+        "algorithm": spec["algorithm"], "algorithm_label": algorithm.label,
+        "problem": problem.name, "seed": spec["seed"], "best_f": result.best_f, **terms,
+        "evaluations": result.evaluations, "evaluations_discarded": result.evaluations_discarded,
+        "iterations": result.iterations, "wall_time": result.wall_time,
+        "params": json.dumps(spec["params"], sort_keys=True),
+        "best_x": json.dumps(result.best_x.tolist()),
+        "path": json.dumps(np.asarray(problem.decode(result.best_x)).tolist()),
+    }
+
+
+def _fill_facade(spec: dict, directory: Path) -> dict:
+    from experiments.facade_run import run_facade  # the façade game (issue 5)
+
+    t0 = time.perf_counter()
+    result = run_facade(spec["problem"], spec["algorithm"], spec["params"], spec.get("game", {}),
+                        spec["seed"])
+    result.write(directory)
+    row = dict(result.summary_row())
+    row.setdefault("wall_time", time.perf_counter() - t0)
+    label = get_algorithm(spec["algorithm"]).label
+    return {"experiment": spec["experiment"], "variant": spec["variant"],
+            "algorithm": spec["algorithm"], "algorithm_label": label,
+            "problem": spec["problem"].get("name", "facade"), "seed": spec["seed"],
+            "params": json.dumps(spec["params"], sort_keys=True), **row}

@@ -1,0 +1,63 @@
+"""Sweep grids: the (algorithm, problem, variant, seed) product an experiment config names."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from omegaconf import DictConfig, ListConfig, OmegaConf
+
+from algorithms import ALGORITHMS
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def expand_seeds(seeds: object) -> list[int]:
+    """``[0, 1, 2]`` or ``{start: 0, stop: 50}`` -> a list of distinct non-negative ints."""
+    if isinstance(seeds, DictConfig | ListConfig):
+        seeds = OmegaConf.to_container(seeds, resolve=True)
+    if isinstance(seeds, Mapping):
+        if set(seeds) - {"start", "stop"} or not all(_is_int(seeds.get(k)) for k in ("start",
+                                                                                    "stop")):
+            raise ValueError(f"sweep.seeds: expected a list of integers or {{start: int, stop: "
+                             f"int}}, got {seeds!r}")
+        seeds = list(range(seeds["start"], seeds["stop"]))
+    if not isinstance(seeds, Sequence) or isinstance(seeds, str) or not seeds:
+        raise ValueError(f"sweep.seeds: expected a non-empty list of integers, got {seeds!r}")
+    if not all(_is_int(s) and s >= 0 for s in seeds):
+        raise ValueError(f"sweep.seeds: expected non-negative integers, got {seeds!r}")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"sweep.seeds: duplicate seeds in {seeds!r}")
+    return [int(s) for s in seeds]
+
+
+def check_grid(sweep: Mapping) -> None:
+    """Refuse a bad grid before any run starts: names, types and values are checked."""
+    for field in ("algorithms", "problems"):
+        value = sweep.get(field)
+        if not isinstance(value, Sequence) or isinstance(value, str) or not value \
+                or not all(isinstance(v, str) for v in value):
+            raise ValueError(f"sweep.{field}: expected a non-empty list of names, got {value!r}")
+    unknown = [a for a in sweep["algorithms"] if a not in ALGORITHMS]
+    if unknown:
+        raise ValueError(f"sweep.algorithms: unknown {unknown}; known: {sorted(ALGORITHMS)}")
+    known_problems = sorted(p.stem for p in (CONFIGS / "problem").glob("*.yaml"))
+    unknown = [p for p in sweep["problems"] if p not in known_problems]
+    if unknown:
+        raise ValueError(f"sweep.problems: unknown {unknown}; known: {known_problems}")
+    variants = sweep.get("variants") or {"default": []}
+    if not isinstance(variants, Mapping) or not all(
+            isinstance(v, Sequence) and not isinstance(v, str)
+            and all(isinstance(o, str) for o in v)
+            for v in variants.values()):
+        raise ValueError(f"sweep.variants: expected a mapping name -> list of override strings, "
+                         f"got {variants!r}")
+    overrides = sweep.get("algorithm_overrides") or {}
+    if not isinstance(overrides, Mapping) or not set(overrides) <= set(sweep["algorithms"]):
+        raise ValueError(f"sweep.algorithm_overrides: expected a mapping from names in "
+                         f"sweep.algorithms to override lists, got {overrides!r}")
+    expand_seeds(sweep.get("seeds"))
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
