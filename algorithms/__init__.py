@@ -6,13 +6,18 @@ Adding an optimizer: one file with ``Params``, ``State``, ``init/ask/tell/best``
 
 from __future__ import annotations
 
-from algorithms import fwlpso, pso, spso
+from algorithms import acvdepso, de, fwlpso, ga, llso, pso, spso, tpcso
 from algorithms.base import Algorithm
 
 ALGORITHMS: dict[str, Algorithm] = {
     "pso": pso.ALGORITHM,
     "spso": spso.ALGORITHM,
     "fwlpso": fwlpso.ALGORITHM,
+    "de": de.ALGORITHM,
+    "ga": ga.ALGORITHM,
+    "llso": llso.ALGORITHM,
+    "tpcso": tpcso.ALGORITHM,
+    "acvdepso": acvdepso.ALGORITHM,
 }
 
 

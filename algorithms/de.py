@@ -145,10 +145,14 @@ def draw_generation(params: Params, n: int, dim: int,
     donors = distinct_others(rng, n, 3)
     # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
     scale = rng.uniform(params.scale_min, params.scale_max, size=(n, dim))
-    # binomial crossover: take the mutant where U[0,1) <= pCR, and always at j_rand (§9.1)
-    cross = rng.random((n, dim)) <= params.crossover_rate
+    return donors, scale, binomial_mask(rng, n, dim, params.crossover_rate)
+
+
+def binomial_mask(rng: np.random.Generator, n: int, dim: int, rate: float) -> np.ndarray:
+    """Binomial crossover mask: the mutant where U[0,1) <= CR, and always at j_rand (§9.1)."""
+    cross = rng.random((n, dim)) <= rate
     cross[np.arange(n), rng.integers(0, dim, size=n)] = True
-    return donors, scale, cross
+    return cross
 
 
 def chunk_end(donors: np.ndarray, start: int) -> int:

@@ -1,0 +1,146 @@
+"""ACVDEPSO (reconstructed): a hybrid of PSO and DE with an adaptive Cauchy step on the best.
+
+Z. Yu, Z. Si, X. Li, D. Wang, H. Song, "A novel hybrid particle swarm optimization algorithm
+for path planning of UAVs", IEEE Internet of Things Journal 9(22) (2022) 22547-22558; most
+likely the FWL-PSO paper's baseline "ACVDEPSO [47]" (spec algorithms.md §8).
+
+RECONSTRUCTED: neither the paper's full text nor any code was at hand; this is the spec's
+placeholder design "ACVDEPSO-R" (§8.2). Odd iterations move the swarm by the canonical PSO
+of ``algorithms/pso.py`` (eqs. 15-19, attractor g); even iterations run DE/rand/1/bin on the
+personal-best archive (F = 0.5, CR = 0.9, strict "<"; an accepted trial also becomes the
+particle's position). Every iteration then perturbs g by a Cauchy step of scale
+lambda_t = lambda_0 (1 - t / T) and keeps it if strictly better: N + 1 evaluations per
+iteration, in two ask/tell pairs (the population move, then the 1-row Cauchy step).
+g is the best-so-far over every evaluation, the personal bests' and the Cauchy steps'.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from algorithms import pso
+from algorithms.base import (
+    Algorithm,
+    StateBase,
+    as_bounds,
+    check_positive_int,
+    check_range,
+    clip_to_box,
+    improve_personal_best,
+    stable_order,
+    uniform_in_box,
+)
+from algorithms.de import binomial_mask, distinct_others, trial_vectors
+
+
+@dataclass(frozen=True)
+class Params(pso.Params):
+    de_scale: float = 0.5                 # F of the DE move (Storn-Price standard, §8.2)
+    de_crossover: float = 0.9             # CR of the DE move (Storn-Price standard, §8.2)
+    cauchy_scale: float = 0.1             # lambda_0: lambda_t = lambda_0 (1 - t / T) (§8.2)
+    iterations: int = 150                 # T_m, the schedule's horizon (runner budget should match)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.gbest_update != "synchronous" or self.redraw_until_feasible:
+            raise ValueError("acvdepso.gbest_update / redraw_until_feasible: only "
+                             "'synchronous' / false are supported")
+        check_positive_int("acvdepso", "population_size", self.population_size, 4)
+        check_range("acvdepso", "de_scale", self.de_scale, 0.0, 2.0)
+        check_range("acvdepso", "de_crossover", self.de_crossover, 0.0, 1.0)
+        check_range("acvdepso", "cauchy_scale", self.cauchy_scale, 0.0, 10.0)
+        check_positive_int("acvdepso", "iterations", self.iterations, 1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class State(StateBase):
+    lower: np.ndarray
+    upper: np.ndarray
+    vmax: np.ndarray                      # V_U; V_L = -V_U (spec R7)
+    X: np.ndarray                         # positions (N, D)
+    V: np.ndarray                         # velocities (N, D)
+    Xp: np.ndarray                        # personal bests, the DE archive (N, D)
+    Jp: np.ndarray                        # their costs (N,)
+    best_x: np.ndarray                    # g
+    best_f: float                         # J(g)
+    w: float                              # inertia weight of the next PSO move
+    cauchy_next: bool = False             # True between the population move and the Cauchy step
+    pending_V: np.ndarray | None = None   # velocities of the rows last asked (PSO move)
+    initialised: bool = False
+
+    @property
+    def attractor(self) -> np.ndarray:    # the social attractor of pso.move: g
+        return self.best_x
+
+
+def init(params: Params, lower: np.ndarray, upper: np.ndarray,
+         rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    lower, upper = as_bounds(lower, upper)
+    n = params.population_size
+    vmax = params.velocity_fraction * (upper - lower)
+    # position and velocity initialisation, eqs. (7)-(8), as in algorithms/pso.py
+    X = uniform_in_box(rng, lower, upper, n)
+    V = uniform_in_box(rng, -vmax, vmax, n) if params.initial_velocity == "uniform" \
+        else np.zeros_like(X)
+    state = State(lower=lower, upper=upper, vmax=vmax, X=X, V=V, Xp=X, Jp=np.full(n, np.inf),
+                  best_x=X[0], best_f=np.inf, w=params.inertia)
+    return state, X
+
+
+def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    t = state.iteration + 1  # the iteration in progress, 1-based
+    if state.cauchy_next:
+        # adaptive Cauchy perturbation of g: g' = clip(g + lambda_t (X_U - X_L) o c) (§8.2)
+        lam = params.cauchy_scale * max(0.0, 1.0 - t / params.iterations)
+        c = rng.standard_cauchy(state.best_x.shape[0])
+        g = clip_to_box(state.best_x + lam * (state.upper - state.lower) * c,
+                        state.lower, state.upper)
+        return state, g[None, :]
+    if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
+        R1, R2 = rng.random(state.X.shape), rng.random(state.X.shape)
+        V, X = pso.move(params, state, R1, R2, slice(None))
+        return replace(state, pending_V=V), X
+    # even iteration: DE/rand/1/bin on the personal-best archive, clipped (§8.2)
+    n, dim = state.Xp.shape
+    donors = distinct_others(rng, n, 3)
+    cross = binomial_mask(rng, n, dim, params.de_crossover)
+    scale = np.broadcast_to(params.de_scale, (n, dim))
+    return state, trial_vectors(state.Xp, slice(None), donors, scale, cross,
+                                state.lower, state.upper)
+
+
+def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
+    fitness = np.asarray(fitness, dtype=np.float64)
+    if not state.initialised:  # personal bests start at the positions, eq. (10)
+        return with_best(replace(state, X=X, Xp=X, Jp=fitness, initialised=True))
+    if state.cauchy_next:  # keep g' only if strictly better; the iteration ends here
+        if fitness[0] < state.best_f:
+            state = replace(state, best_x=X[0], best_f=float(fitness[0]))
+        return replace(state, cauchy_next=False, iteration=state.iteration + 1,
+                       w=state.w * params.inertia_damping)  # damping once per iteration
+    if (state.iteration + 1) % 2 == 1:  # PSO: personal bests, eq. (19)
+        Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
+        state = replace(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
+    else:  # DE: greedy strict "<"; an accepted trial is also the particle's position
+        accept = fitness < state.Jp
+        Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
+        state = replace(state, X=np.where(accept[:, None], X, state.X), Xp=Xp, Jp=Jp)
+    return replace(with_best(state), cauchy_next=True)
+
+
+def best(state: State) -> tuple[np.ndarray, float]:
+    return state.best_x, float(state.best_f)
+
+
+def with_best(state: State) -> State:
+    """g <- the best personal best if strictly better than g (eqs. 11a, 12; stable order)."""
+    first = stable_order(state.Jp)[0]
+    if state.Jp[first] < state.best_f:
+        return replace(state, best_x=state.Xp[first], best_f=float(state.Jp[first]))
+    return state
+
+
+ALGORITHM = Algorithm(name="acvdepso", label="ACVDEPSO (reconstructed)", Params=Params,
+                      init=init, ask=ask, tell=tell, best=best, reconstructed=True)

@@ -1,0 +1,502 @@
+"""Statistics over a tidy results table: rank-sum tests, Holm, A12, Friedman and Nemenyi.
+
+Works on any tidy table (one row per run); the column names are arguments:
+``value`` (the cost, minimised), ``group`` (the method) and ``block`` (the problem or
+scenario). Two analyses:
+
+1. Per block, the reference method against every rival (``pairwise_tests``):
+   - the Wilcoxon rank-sum test, two-sided. Default ``test="mannwhitneyu"``:
+     ``scipy.stats.mannwhitneyu`` (its ``method="auto"``: the exact distribution when both
+     samples have at most 8 runs and no ties, else the normal approximation with tie and
+     continuity corrections). ``test="ranksums"``: ``scipy.stats.ranksums`` (normal
+     approximation, no tie correction). Two identical samples (every pooled value equal,
+     e.g. all +inf) give p = 1.
+   - Holm's step-down correction across the rivals of one block (``holm``).
+   - the Vargha-Delaney effect size A12 = P(ref < rival) + 1/2 P(ref = rival) over all
+     pairs of runs: for minimisation A12 > 0.5 means the reference tends to cost less.
+     Magnitude of max(A12, 1 - A12): negligible < 0.56 <= small < 0.64 <= medium < 0.71
+     <= large (Vargha & Delaney 2000).
+2. Over blocks (``friedman``): the per-block mean (or median) of every method, ranked
+   within each block (1 = lowest cost, ties share the average rank); the Friedman
+   chi-square with its tie correction; average ranks; the Nemenyi critical difference
+   CD = q_alpha sqrt(k (k + 1) / (6 N)) with q_alpha = studentized_range.ppf(1 - alpha, k,
+   inf) / sqrt(2) (Demsar 2006), and Nemenyi p-values (scikit-posthocs). Only blocks where
+   every method has runs are used; the others are listed as dropped.
+
+Infeasible runs: +inf is a valid cost and ranks after every finite value (``rankdata``
+orders it last; +inf ties with +inf). A12 counts inf = inf as a tie. A per-block mean
+with an inf run is inf and ranks last. NaN is refused (ValueError), never ranked.
+
+CLI: ``python -m experiments.stats RESULTS.(parquet|csv) [--value best_f] [--group
+algorithm] [--block problem] [--reference fwlpso] [--alpha 0.05] [--aggregate mean]
+[--test mannwhitneyu] [--out DIR]``: prints Markdown; with ``--out`` writes CSV + Markdown
+tables and the critical-difference diagram (``cd_diagram.png``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import scikit_posthocs
+from matplotlib.figure import Figure
+from scipy import stats
+
+TESTS = ("mannwhitneyu", "ranksums")
+AGGREGATES = ("mean", "median")
+A12_THRESHOLDS = (0.56, 0.64, 0.71)     # small, medium, large (Vargha & Delaney 2000)
+A12_LABELS = ("negligible", "small", "medium", "large")
+INF_NOTE = ("+inf (an infeasible run) ranks after every finite value and ties with +inf; "
+            "A12 counts inf = inf as a tie; a block mean with an inf run is inf.")
+
+
+# ---- reading and checking a table --------------------------------------------------------
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    """A tidy table from ``.parquet`` or ``.csv`` (``inf`` in CSV text reads as +inf)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    if path.suffix == ".parquet":
+        return pd.read_parquet(path)
+    if path.suffix == ".csv":
+        return pd.read_csv(path)
+    raise ValueError(f"{path}: expected a .parquet or .csv file, got {path.suffix!r}")
+
+
+def check_columns(table: pd.DataFrame, columns: Sequence[str], who: str = "table") -> None:
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"{who}: missing column(s) {missing}; present: {list(table.columns)}")
+
+
+def cost_values(table: pd.DataFrame, value: str) -> np.ndarray:
+    """The ``value`` column as float64; NaN (or text that is not a number) is refused."""
+    check_columns(table, [value])
+    x = pd.to_numeric(table[value], errors="coerce").to_numpy(dtype=np.float64)
+    if np.isnan(x).any():
+        raise ValueError(f"column {value!r}: {int(np.isnan(x).sum())} NaN or non-numeric "
+                         f"value(s); costs must be numbers (+inf for infeasible)")
+    return x
+
+
+# ---- two-sample statistics ---------------------------------------------------------------
+
+
+def a12(reference: Sequence[float], rival: Sequence[float]) -> float:
+    """Vargha-Delaney A12 = P(ref < rival) + 1/2 P(ref = rival), over all pairs of runs."""
+    x = np.asarray(reference, dtype=np.float64)[:, None]
+    y = np.asarray(rival, dtype=np.float64)[None, :]
+    if x.size == 0 or y.size == 0:
+        raise ValueError("a12: both samples need at least one run")
+    # pairwise comparison; inf == inf is a tie
+    return float(np.mean((x < y) + 0.5 * (x == y)))
+
+
+def a12_magnitude(value: float) -> str:
+    """negligible / small / medium / large from max(A12, 1 - A12) (thresholds A12_THRESHOLDS)."""
+    distance = max(value, 1.0 - value)
+    return A12_LABELS[int(np.searchsorted(A12_THRESHOLDS, distance, side="right"))]
+
+
+def holm(pvalues: Sequence[float]) -> np.ndarray:
+    """Holm's step-down adjusted p-values, in the input order.
+
+    Sort ascending p_(1) <= ... <= p_(m); p'_(i) = max_{j <= i} min(1, (m - j + 1) p_(j)).
+    Rejecting where p' < alpha is Holm's procedure at family-wise level alpha.
+    """
+    p = np.asarray(pvalues, dtype=np.float64)
+    if np.isnan(p).any() or ((p < 0) | (p > 1)).any():
+        raise ValueError(f"holm: p-values must lie in [0, 1], got {p.tolist()}")
+    m = p.size
+    order = np.argsort(p, kind="stable")
+    stepped = np.maximum.accumulate((m - np.arange(m)) * p[order])
+    adjusted = np.empty(m)
+    adjusted[order] = np.minimum(1.0, stepped)
+    return adjusted
+
+
+def rank_sum_test(reference: Sequence[float], rival: Sequence[float],
+                  test: str = "mannwhitneyu") -> tuple[float, float, float]:
+    """(rank sum of the reference in the pooled sample, statistic, two-sided p).
+
+    The statistic is the reference's U for ``mannwhitneyu`` and z for ``ranksums``.
+    """
+    if test not in TESTS:
+        raise ValueError(f"test: expected one of {TESTS}, got {test!r}")
+    x = np.asarray(reference, dtype=np.float64)
+    y = np.asarray(rival, dtype=np.float64)
+    if x.size == 0 or y.size == 0:
+        raise ValueError("rank_sum_test: both samples need at least one run")
+    pooled = np.concatenate([x, y])
+    rank_sum = float(stats.rankdata(pooled)[: x.size].sum())
+    if np.all(pooled == pooled[0]):     # identical samples: no evidence, and no NaN
+        centre = x.size * y.size / 2 if test == "mannwhitneyu" else 0.0
+        return rank_sum, float(centre), 1.0
+    if test == "mannwhitneyu":
+        result = stats.mannwhitneyu(x, y, alternative="two-sided")
+    else:
+        result = stats.ranksums(x, y)
+    return rank_sum, float(result.statistic), float(result.pvalue)
+
+
+def pairwise_tests(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
+                   block: str | None = "problem", reference: str = "fwlpso",
+                   alpha: float = 0.05, test: str = "mannwhitneyu",
+                   order: Sequence[str] | None = None) -> pd.DataFrame:
+    """Reference vs each rival within each block: rank-sum test, Holm, A12.
+
+    ``reference_is`` is "better" / "worse" where the Holm-adjusted p is below ``alpha``
+    (direction from A12), else "no difference". ``block=None``: the table is one block.
+    """
+    check_alpha(alpha)
+    costs, groups, blocks = _columns(table, value, group, block)
+    known = _ordered(groups, order)
+    if reference not in known:
+        raise ValueError(f"reference: {reference!r} is not a value of column {group!r}; "
+                         f"known: {known}")
+    rows = []
+    for b in _ordered(blocks, None):
+        in_block = blocks == b
+        x = costs[in_block & (groups == reference)]
+        if x.size == 0:
+            continue
+        block_rows = []
+        for rival in known:
+            y = costs[in_block & (groups == rival)]
+            if rival == reference or y.size == 0:
+                continue
+            rank_sum, statistic, p = rank_sum_test(x, y, test)
+            effect = a12(x, y)
+            block_rows.append({
+                "block": b, "reference": reference, "rival": rival,
+                "n_reference": x.size, "n_rival": y.size,
+                "inf_reference": int(np.isposinf(x).sum()),
+                "inf_rival": int(np.isposinf(y).sum()),
+                "median_reference": float(np.median(x)), "median_rival": float(np.median(y)),
+                "rank_sum": rank_sum, "statistic": statistic, "p_value": p,
+                "a12": effect, "magnitude": a12_magnitude(effect)})
+        if block_rows:
+            # Holm's correction across the rivals of this block
+            adjusted = holm([r["p_value"] for r in block_rows])
+            for r, p_holm in zip(block_rows, adjusted, strict=True):
+                r["p_holm"] = float(p_holm)
+                r["reference_is"] = ("no difference" if p_holm >= alpha
+                                     else "better" if r["a12"] > 0.5 else "worse")
+            rows.extend(block_rows)
+    columns = ["block", "reference", "rival", "n_reference", "n_rival", "inf_reference",
+               "inf_rival", "median_reference", "median_rival", "rank_sum", "statistic",
+               "p_value", "p_holm", "a12", "magnitude", "reference_is"]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def outcome_counts(pairwise: pd.DataFrame) -> pd.DataFrame:
+    """Per rival: in how many blocks the reference is better / no different / worse."""
+    counts = pd.crosstab(pairwise["rival"], pairwise["reference_is"])
+    counts = counts.reindex(columns=["better", "no difference", "worse"], fill_value=0)
+    rivals = list(dict.fromkeys(pairwise["rival"]))
+    return counts.reindex(rivals).reset_index().rename_axis(columns=None)
+
+
+# ---- Friedman over blocks, Nemenyi ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class FriedmanResult:
+    aggregate: str                  # "mean" or "median" per (block, method)
+    matrix: pd.DataFrame            # blocks x methods of the aggregate
+    ranks: pd.DataFrame             # blocks x methods, 1 = lowest cost
+    average_ranks: pd.Series        # per method, ascending
+    statistic: float                # Friedman chi-square, tie-corrected
+    pvalue: float                   # chi-square with k - 1 degrees of freedom
+    alpha: float
+    q_alpha: float                  # studentized range quantile / sqrt(2)
+    cd: float                       # Nemenyi critical difference
+    nemenyi: pd.DataFrame           # methods x methods p-values
+    dropped_blocks: list = field(default_factory=list)  # blocks missing some method
+
+    @property
+    def k(self) -> int:
+        return self.matrix.shape[1]
+
+    @property
+    def n_blocks(self) -> int:
+        return self.matrix.shape[0]
+
+
+def block_matrix(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
+                 block: str | None = "problem", aggregate: str = "mean",
+                 order: Sequence[str] | None = None) -> tuple[pd.DataFrame, list]:
+    """(blocks x methods matrix of the per-block aggregate, blocks dropped as incomplete)."""
+    if aggregate not in AGGREGATES:
+        raise ValueError(f"aggregate: expected one of {AGGREGATES}, got {aggregate!r}")
+    costs, groups, blocks = _columns(table, value, group, block)
+    frame = pd.DataFrame({"block": blocks, "group": groups, "cost": costs})
+    reduce = np.mean if aggregate == "mean" else np.median
+    matrix = frame.groupby(["block", "group"], sort=False)["cost"].agg(reduce).unstack("group")
+    matrix = matrix.reindex(index=_ordered(blocks, None), columns=_ordered(groups, order))
+    complete = matrix.notna().all(axis=1)
+    return matrix[complete].rename_axis(index=None, columns=None), \
+        [b for b in matrix.index[~complete]]
+
+
+def friedman_statistic(ranks: np.ndarray) -> tuple[float, float]:
+    """Friedman chi-square of an (N blocks, k methods) rank matrix, corrected for ties.
+
+    chi2 = [12 / (N k (k+1)) sum_j R_j^2 - 3 N (k+1)] / C, R_j the rank sum of method j,
+    C = 1 - sum over tie groups (t^3 - t) / (N (k^3 - k)); chi2 = 0, p = 1 if all tie.
+    """
+    n, k = ranks.shape
+    if k < 2 or n < 1:
+        raise ValueError(f"friedman: needs >= 2 methods and >= 1 block, got {k} and {n}")
+    rank_sums = ranks.sum(axis=0)
+    chi2 = 12.0 / (n * k * (k + 1)) * np.sum(rank_sums**2) - 3.0 * n * (k + 1)
+    ties = sum(np.sum(c**3 - c) for c in (np.unique(row, return_counts=True)[1]
+                                          for row in ranks))
+    correction = 1.0 - ties / (n * (k**3 - k))
+    if correction <= 0:
+        return 0.0, 1.0
+    chi2 = max(chi2 / correction, 0.0)
+    return float(chi2), float(stats.chi2.sf(chi2, k - 1))
+
+
+def nemenyi_q(k: int, alpha: float = 0.05) -> float:
+    """q_alpha of the Nemenyi test: studentized range quantile (k, inf) / sqrt(2)."""
+    check_alpha(alpha)
+    if k < 2:
+        raise ValueError(f"nemenyi: needs k >= 2 methods, got {k}")
+    return float(stats.studentized_range.ppf(1.0 - alpha, k, np.inf) / np.sqrt(2.0))
+
+
+def critical_difference(k: int, n_blocks: int, alpha: float = 0.05) -> float:
+    """Nemenyi CD = q_alpha sqrt(k (k + 1) / (6 N)) (Demsar 2006, eq. for CD)."""
+    if n_blocks < 1:
+        raise ValueError(f"critical_difference: needs >= 1 block, got {n_blocks}")
+    return nemenyi_q(k, alpha) * float(np.sqrt(k * (k + 1) / (6.0 * n_blocks)))
+
+
+def friedman(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
+             block: str | None = "problem", aggregate: str = "mean", alpha: float = 0.05,
+             order: Sequence[str] | None = None) -> FriedmanResult:
+    """Friedman test over blocks on the per-block aggregate, average ranks, Nemenyi CD."""
+    matrix, dropped = block_matrix(table, value, group, block, aggregate, order)
+    if matrix.shape[1] < 2 or matrix.shape[0] < 1:
+        raise ValueError(f"friedman: needs >= 2 methods in >= 1 complete block; got "
+                         f"{matrix.shape[1]} method(s), {matrix.shape[0]} complete block(s)")
+    # ranks within each block, 1 = lowest cost; +inf ranks last, ties share the average
+    ranks = stats.rankdata(matrix.to_numpy(), axis=1)
+    statistic, pvalue = friedman_statistic(ranks)
+    k, n = matrix.shape[1], matrix.shape[0]
+    nemenyi = scikit_posthocs.posthoc_nemenyi_friedman(matrix.to_numpy())
+    nemenyi.index = nemenyi.columns = matrix.columns
+    average = pd.Series(ranks.mean(axis=0), index=matrix.columns).sort_values(kind="stable")
+    return FriedmanResult(aggregate=aggregate, matrix=matrix,
+                          ranks=pd.DataFrame(ranks, index=matrix.index, columns=matrix.columns),
+                          average_ranks=average, statistic=statistic, pvalue=pvalue,
+                          alpha=alpha, q_alpha=nemenyi_q(k, alpha),
+                          cd=critical_difference(k, n, alpha), nemenyi=nemenyi,
+                          dropped_blocks=dropped)
+
+
+# ---- critical-difference diagram ---------------------------------------------------------
+
+
+def cd_cliques(average_ranks: Sequence[float], cd: float) -> list[tuple[int, int]]:
+    """Maximal runs [i, j] of the ascending ranks whose spread is below CD (not different)."""
+    r = np.sort(np.asarray(average_ranks, dtype=np.float64))
+    # furthest method j from each i with r[j] - r[i] < CD
+    reach = np.searchsorted(r, r + cd, side="left") - 1
+    cliques, furthest = [], -1
+    for i, j in enumerate(reach):
+        if j > i and j > furthest:
+            cliques.append((i, int(j)))
+            furthest = j
+    return cliques
+
+
+def plot_cd_diagram(average_ranks: pd.Series, cd: float, title: str | None = None,
+                    labels: dict[str, str] | None = None) -> Figure:
+    """Demsar-style diagram: rank axis, method names, bars joining groups within CD."""
+    ranks = average_ranks.sort_values(kind="stable")
+    names = [(labels or {}).get(str(m), str(m)) for m in ranks.index]
+    k = len(ranks)
+    cliques = cd_cliques(ranks.to_numpy(), cd)
+    left = (k + 1) // 2                       # best half labelled on the left
+    rows = max(left, k - left)
+    height = 1.2 + 0.28 * (rows + len(cliques))
+    fig = Figure(figsize=(7.0, height))
+    ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
+    low, high = 1, max(k, 2)
+    ax.set_xlim(low - 1.6, high + 1.6)
+    ax.set_ylim(-(rows + 1.2) * 0.3 - 0.1, 0.75)
+    ax.axis("off")
+    # rank axis with integer ticks
+    ax.plot([low, high], [0, 0], color="black", lw=1)
+    for t in range(low, high + 1):
+        ax.plot([t, t], [0, 0.06], color="black", lw=1)
+        ax.text(t, 0.1, str(t), ha="center", va="bottom", fontsize=9)
+    # the CD bar above the axis
+    ax.plot([low, low + cd], [0.5, 0.5], color="black", lw=1.5)
+    for end in (low, low + cd):
+        ax.plot([end, end], [0.45, 0.55], color="black", lw=1.5)
+    ax.text(low + cd / 2, 0.57, f"CD = {cd:.2f}", ha="center", va="bottom", fontsize=9)
+    # method names with elbows from their average rank
+    for i, (rank, name) in enumerate(zip(ranks.to_numpy(), names, strict=True)):
+        on_left = i < left
+        row = i if on_left else k - 1 - i
+        y = -(row + 1) * 0.3
+        x_text = low - 0.2 if on_left else high + 0.2
+        ax.plot([rank, rank, x_text], [0, y, y], color="black", lw=0.8)
+        ax.text(x_text - 0.05 if on_left else x_text + 0.05, y, f"{name} ({rank:.2f})",
+                ha="right" if on_left else "left", va="center", fontsize=9)
+    # bars joining methods that are not significantly different
+    r = ranks.to_numpy()
+    for level, (i, j) in enumerate(cliques):
+        y = -0.12 - level * 0.08
+        ax.plot([r[i] - 0.03, r[j] + 0.03], [y, y], color="tab:red", lw=3,
+                solid_capstyle="round")
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+# ---- Markdown tables and files --------------------------------------------------------------
+
+
+def format_number(x: object, digits: int = 4) -> str:
+    """Numbers for tables: inf as "inf", NaN/None as blank, floats to ``digits`` significant."""
+    if x is None or (isinstance(x, float) and np.isnan(x)):
+        return ""
+    if isinstance(x, bool | np.bool_):
+        return str(bool(x))
+    if isinstance(x, int | np.integer):
+        return str(int(x))
+    if isinstance(x, float | np.floating):
+        return "inf" if np.isposinf(x) else "-inf" if np.isneginf(x) else f"{x:.{digits}g}"
+    return str(x)
+
+
+def markdown_table(frame: pd.DataFrame, formatter: Callable[[object], str] = format_number,
+                   index: bool = False) -> str:
+    """A GitHub Markdown table (no ``tabulate`` needed); '|' in cells is escaped."""
+    if index:
+        frame = frame.reset_index()
+    header = [str(c) for c in frame.columns]
+
+    def cell(v: object) -> str:
+        return formatter(v).replace("|", "\\|")
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |"
+              for row in frame.itertuples(index=False, name=None)]
+    return "\n".join(lines) + "\n"
+
+
+def friedman_summary(result: FriedmanResult) -> pd.DataFrame:
+    """One-row table: the test, its inputs and the CD."""
+    return pd.DataFrame([{
+        "aggregate": result.aggregate, "methods": result.k, "blocks": result.n_blocks,
+        "chi2": result.statistic, "p_value": result.pvalue, "alpha": result.alpha,
+        "q_alpha": result.q_alpha, "cd": result.cd,
+        "dropped_blocks": ", ".join(map(str, result.dropped_blocks))}])
+
+
+def write_stats(out: str | Path, pairwise: pd.DataFrame | None,
+                result: FriedmanResult | None,
+                labels: dict[str, str] | None = None) -> dict[str, Path]:
+    """CSV + Markdown of every table and ``cd_diagram.png``; returns name -> path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    tables: dict[str, pd.DataFrame] = {}
+    if pairwise is not None:
+        tables["pairwise"] = pairwise
+        tables["outcomes"] = outcome_counts(pairwise)
+    if result is not None:
+        tables["friedman"] = friedman_summary(result)
+        tables["average_ranks"] = result.average_ranks.rename("average_rank") \
+            .rename_axis("method").reset_index()
+        tables["nemenyi"] = result.nemenyi.rename_axis("method").reset_index()
+    written = {}
+    for name, frame in tables.items():
+        frame.to_csv(out / f"{name}.csv", index=False)
+        (out / f"{name}.md").write_text(markdown_table(frame))
+        written[name] = out / f"{name}.csv"
+    if result is not None:
+        fig = plot_cd_diagram(result.average_ranks, result.cd, labels=labels,
+                              title=f"Friedman p = {result.pvalue:.3g}, "
+                                    f"Nemenyi alpha = {result.alpha}")
+        fig.savefig(out / "cd_diagram.png", dpi=120)
+        written["cd_diagram"] = out / "cd_diagram.png"
+    return written
+
+
+# ---- helpers -------------------------------------------------------------------------------
+
+
+def check_alpha(alpha: float) -> None:
+    if not (isinstance(alpha, float | int) and 0.0 < alpha < 1.0):
+        raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
+
+
+def _columns(table: pd.DataFrame, value: str, group: str,
+             block: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    check_columns(table, [value, group] + ([block] if block else []))
+    costs = cost_values(table, value)
+    groups = table[group].astype(str).to_numpy()
+    blocks = table[block].astype(str).to_numpy() if block else np.full(len(table), "all")
+    return costs, groups, blocks
+
+
+def _ordered(values: np.ndarray, order: Sequence[str] | None) -> list[str]:
+    """Distinct values: those of ``order`` first (in that order), then by first appearance."""
+    present = list(dict.fromkeys(values.tolist()))
+    head = [v for v in (order or []) if v in present]
+    return head + [v for v in present if v not in head]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m experiments.stats",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", help="tidy table, .parquet or .csv")
+    parser.add_argument("--value", default="best_f", help="cost column (minimised)")
+    parser.add_argument("--group", default="algorithm", help="method column")
+    parser.add_argument("--block", default="problem",
+                        help="block (problem) column; '' for one block")
+    parser.add_argument("--reference", default="fwlpso", help="reference method")
+    parser.add_argument("--alpha", type=float, default=0.05)
+    parser.add_argument("--aggregate", choices=AGGREGATES, default="mean",
+                        help="per-block aggregate for Friedman")
+    parser.add_argument("--test", choices=TESTS, default="mannwhitneyu")
+    parser.add_argument("--out", default=None, help="directory for CSV, Markdown and PNG")
+    args = parser.parse_args(argv)
+    try:
+        table = read_table(args.results)
+        block = args.block or None
+        pairwise = pairwise_tests(table, args.value, args.group, block, args.reference,
+                                  args.alpha, args.test)
+        result = friedman(table, args.value, args.group, block, args.aggregate, args.alpha)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    print(f"## Rank-sum tests ({args.test}, two-sided, Holm per block), reference "
+          f"{args.reference}\n")
+    print(markdown_table(pairwise))
+    print(f"## Friedman on the per-block {args.aggregate}\n")
+    print(markdown_table(friedman_summary(result)))
+    print(markdown_table(result.average_ranks.rename("average_rank").rename_axis("method")
+                         .reset_index()))
+    print(f"Note: {INF_NOTE}")
+    if args.out:
+        written = write_stats(args.out, pairwise, result)
+        print(f"wrote {len(written)} file(s) to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Readers of ``results/``: the paper's Table 2, its figures and one report page.
+
+Nothing here runs an optimizer: every function takes the tidy tables of
+``experiments/schema.py`` (runs and curves) and returns a table or a matplotlib
+``Figure`` (object-oriented API, Agg canvas: no pyplot, no display needed).
+
+- ``table2``: Table 2 beside the paper's numbers (``published``);
+- ``paths``: Fig. 4, top view of the best path per algorithm over the DEM;
+- ``convergence``: Fig. 5, best cost over iterations or evaluations;
+- ``distributions``: histograms and boxplots of final costs;
+- ``sensitivity``: final cost against each varied parameter;
+- ``report``: ``python -m paper_figures RESULTS_DIR``: all of it on one HTML page.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import pandas as pd
+
+from paper_figures.published import PAPER_LABELS, PAPER_ORDER
+
+
+class MissingInput(LookupError):
+    """A figure's inputs are absent (no DEM, no curves, ...): skip it and say why."""
+
+
+def algorithm_order(keys: Iterable[str]) -> list[str]:
+    """The paper's row order (DE ... FWLPSO), then any other algorithm, sorted."""
+    keys = list(dict.fromkeys(str(k) for k in keys))
+    return [k for k in PAPER_ORDER if k in keys] + sorted(k for k in keys
+                                                          if k not in PAPER_ORDER)
+
+
+def scenario_order(names: Iterable[str]) -> list[str]:
+    """s1..s4, then e1..e4, then any other scenario, sorted."""
+    names = list(dict.fromkeys(str(n) for n in names))
+    known = [f"s{i}" for i in range(1, 5)] + [f"e{i}" for i in range(1, 5)]
+    return [n for n in known if n in names] + sorted(n for n in names if n not in known)
+
+
+def algorithm_labels(runs: pd.DataFrame) -> dict[str, str]:
+    """Registry key -> display label: the ``algorithm_label`` column, else the paper's name."""
+    keys = runs["algorithm"].astype(str)
+    if "algorithm_label" in runs.columns:
+        labels = dict(zip(keys, runs["algorithm_label"].astype(str), strict=True))
+    else:
+        labels = {}
+    return {k: labels.get(k, PAPER_LABELS.get(k, k)) for k in keys.unique()}
