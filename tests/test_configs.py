@@ -1,0 +1,88 @@
+"""Config tier: every config composes, agrees with the code, and every experiment runs tiny."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from algorithms import ALGORITHMS
+from experiments.grid import check_grid
+from experiments.sweep import plan, run_specs
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
+
+
+def _compose(overrides: list[str], hydra: bool = False):
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        return compose("config", overrides=overrides, return_hydra_config=hydra)
+
+
+def test_every_registry_key_has_a_config_and_the_reverse():
+    files = {p.stem for p in (CONFIGS / "algorithm").glob("*.yaml")}
+    assert files == set(ALGORITHMS)
+
+
+@pytest.mark.parametrize("key", sorted(ALGORITHMS))
+def test_algorithm_config_states_the_code_defaults(key):
+    config = yaml.safe_load((CONFIGS / "algorithm" / f"{key}.yaml").read_text())
+    assert config["name"] == key
+    defaults = dataclasses.asdict(ALGORITHMS[key].Params())
+    assert config["params"] == defaults
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_composes_and_plans(experiment):
+    cfg = _compose([f"experiment={experiment}"], hydra=True)
+    sweep = OmegaConf.to_container(cfg.sweep, resolve=True)
+    check_grid(sweep)
+    swept = cfg.hydra.sweeper.params
+    if swept:  # Hydra multirun cells name the same grid as the sweep section
+        assert swept["algorithm"].split(",") == sweep["algorithms"]
+        assert swept["problem"].split(",") == sweep["problems"]
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        cfg = compose("config", overrides=[f"experiment={experiment}"])
+        specs = plan(cfg, [f"experiment={experiment}"])
+    variants = len(sweep.get("variants") or {"default": []})
+    assert len(specs) > 0 and len({s["variant"] for s in specs}) == variants
+
+
+def test_the_slurm_launcher_composes():
+    cfg = _compose(["experiment=table2", "hydra/launcher=slurm"], hydra=True)
+    assert cfg.hydra.launcher.timeout_min > 0
+    assert "submitit" in cfg.hydra.launcher._target_.lower()
+
+
+def test_smoke_experiment_runs_end_to_end(tmp_path):
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        overrides = ["experiment=smoke", f"results_dir={tmp_path}"]
+        specs = plan(compose("config", overrides=overrides), overrides)
+    assert len(specs) == len(ALGORITHMS) * 4 * 2
+    assert run_specs(specs, n_jobs=1, progress=False) == []
+    from experiments import store
+
+    runs, curves = store.collect(tmp_path / "smoke")
+    assert len(runs) == len(specs) and set(runs["algorithm"]) == set(ALGORITHMS)
+    assert (runs["iterations"] == 3).all()
+    assert len(curves) == 4 * len(specs)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("sweep.algorithms=[pso,nosuch]", "sweep.algorithms: unknown"),
+    ("sweep.problems=[nowhere]", "sweep.problems: unknown"),
+    ("sweep.seeds=[1,1,2]", "duplicate"),
+    ("sweep.seeds=abc", "sweep.seeds"),
+    ("budget.iterations=0", "budget.iterations"),
+    ("sweep.algorithms=pso", "expected a non-empty list"),
+])
+def test_bad_sweeps_are_refused_before_any_run(tmp_path, override, message):
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        overrides = ["experiment=smoke", f"results_dir={tmp_path}", override]
+        with pytest.raises(ValueError, match=message):
+            plan(compose("config", overrides=overrides), overrides)
+    assert not (tmp_path / "smoke").exists()

@@ -1,0 +1,78 @@
+"""The results store: atomic writes, resume after kill -9, launcher-independent numbers."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from experiments import store
+
+ROOT = Path(__file__).resolve().parents[1]
+GRID = ["sweep.algorithms=[pso,fwlpso]", "sweep.problems=[sphere,rastrigin]"]
+
+
+def _cli(module: str, *args: str, **kwargs) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def _numbers(results: Path, experiment: str) -> dict:
+    runs, curves = store.collect(results / experiment, write=False)
+    assert runs["run_key"].is_unique
+    return {(r.algorithm, r.problem, r.seed): (r.run_key, r.best_f, r.evaluations)
+            for r in runs.itertuples()}
+
+
+def test_a_failed_write_leaves_nothing_that_counts(tmp_path):
+    spec = {"experiment": "x", "algorithm": "pso", "problem": {"name": "p"}, "seed": 0}
+    target = store.run_dir(tmp_path, spec)
+
+    def fill(directory):
+        (directory / "curve.parquet").write_text("half")
+        raise RuntimeError("killed")
+
+    with pytest.raises(RuntimeError):
+        store.write_run(target, spec, fill)
+    assert not target.exists() and list(target.parent.iterdir()) == []
+
+
+def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
+    args = [*GRID, "sweep.seeds={start:0,stop:6}", "experiment_name=resume", "n_jobs=1",
+            "progress=false"]
+    whole = _cli("experiments.sweep", *args, f"results_dir={tmp_path / 'whole'}")
+    runs = tmp_path / "cut" / "resume" / "runs"
+    cut = _cli("experiments.sweep", *args, f"results_dir={tmp_path / 'cut'}")
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(runs.glob("*/summary.json"))) < 5:
+        time.sleep(0.05)
+    os.kill(cut.pid, signal.SIGKILL)
+    cut.wait()
+    done_before = len(list(runs.glob("*/summary.json")))
+    assert 5 <= done_before < 24, "the sweep must be cut in the middle"
+    resumed = _cli("experiments.sweep", *args, f"results_dir={tmp_path / 'cut'}")
+    out, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, err
+    assert f"{done_before} of 24 runs already done" in out
+    assert whole.wait(timeout=300) == 0
+    assert _numbers(tmp_path / "cut", "resume") == _numbers(tmp_path / "whole", "resume")
+
+
+def test_hydra_joblib_launcher_equals_the_serial_sweep(tmp_path):
+    common = ["sweep.seeds=[0,1]", "experiment_name=launch", "budget.iterations=20"]
+    multirun = _cli("experiments.run", "-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2",
+                    "algorithm=pso,fwlpso", "problem=sphere,rastrigin", *common,
+                    f"results_dir={tmp_path / 'hydra'}")
+    serial = _cli("experiments.sweep", *GRID, *common, "n_jobs=1", "progress=false",
+                  f"results_dir={tmp_path / 'serial'}")
+    for process in (multirun, serial):
+        out, err = process.communicate(timeout=300)
+        assert process.returncode == 0, err
+    hydra_numbers = _numbers(tmp_path / "hydra", "launch")
+    assert len(hydra_numbers) == 8
+    assert hydra_numbers == _numbers(tmp_path / "serial", "launch")
