@@ -1,0 +1,283 @@
+"""Speed, side by side: ``python -m experiments.bench [--data-dir DIR] [--protocol]``.
+
+Prints, in one process and one session, with the machine and the package versions:
+
+1. this suite's PSO on scenario 1 (N = 500, T = 150) against mealpy's OriginalPSO on the
+   same objective and budget, one path per call as mealpy evaluates: wall-time ratio and
+   the final costs of both;
+2. the same against pyswarms' GlobalBestPSO with its swarm-at-once objective;
+3. evaluations per second of every registered algorithm, and the share of the wall time
+   spent in the cost (the rest is the optimizer's own overhead);
+4. how the cost grows with the work: K waypoints, threats, swarm size;
+5. peak resident memory of one run (a fresh process), and with ``--protocol`` the wall
+   time and peak memory of the full ``table2`` protocol (8 x 4 x 50 runs) on this machine.
+
+Timings are ratios against a baseline measured in the same process, never assertions.
+The peers come from ``pip install -e ".[bench]"`` (mealpy pins numpy <= 1.26: use a
+separate virtual environment for it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from algorithms import ALGORITHMS
+from experiments.runner import Budget, run
+from experiments.seeding import run_rng
+from problems import build_problem
+from problems.terrain.scenario import read_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--data-dir", default=None, help="directory of the Christmas Island DEMs")
+    parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--protocol", action="store_true", help="also time the table2 protocol")
+    parser.add_argument("--skip-peers", action="store_true")
+    args = parser.parse_args(argv)
+    problem, note = scenario_problem("s1", args.data_dir)
+    print(machine())
+    print(f"problem: {problem.name} {note}; N = 500, T = {args.iterations}\n")
+    budget = Budget(iterations=args.iterations)
+    ours = time_ours(problem, budget)
+    if not args.skip_peers:
+        peers(problem, budget, ours)
+    registry(problem, budget)
+    scaling(problem)
+    memory(problem.name, args.data_dir)
+    if args.protocol:
+        protocol(args.data_dir)
+
+
+# ---- setup -------------------------------------------------------------------------------
+
+
+def scenario_problem(name: str, data_dir: str | None, **extra):
+    """Scenario ``name`` (Christmas Island); falls back to its embedded twin without the DEM."""
+    fields = {**read_config(name), "data_dir": data_dir, **extra}
+    try:
+        return build_problem(fields), "(Christmas Island DEM)"
+    except ValueError as error:
+        if "download" not in str(error) and "not found" not in str(error).lower():
+            raise
+        twin = "e" + name[1:]
+        fields = {**read_config(twin), "data_dir": data_dir, **extra}
+        return build_problem(fields), f"(embedded DEM: {name}'s DEM was not found)"
+
+
+def machine() -> str:
+    cpu = platform.processor() or "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    versions = []
+    for package in ("numpy", "numba", "scipy", "mealpy", "pyswarms"):
+        try:
+            versions.append(f"{package} {metadata.version(package)}")
+        except metadata.PackageNotFoundError:
+            versions.append(f"{package} absent")
+    return (f"machine: {cpu}, {cores} cores, Python {platform.python_version()}, "
+            f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}")
+
+
+def timed(fn, *args):
+    t0 = time.perf_counter()
+    out = fn(*args)
+    return out, time.perf_counter() - t0
+
+
+def time_ours(problem, budget: Budget) -> tuple[float, float]:
+    pso = ALGORITHMS["pso"]
+    run(pso, replace(pso.Params(), population_size=20), problem, Budget(iterations=2),
+        run_rng(0, "pso", problem.name))  # warm-up: compile the kernel
+    result, wall = timed(run, pso, pso.Params(), problem, budget, run_rng(0, "pso", problem.name))
+    return wall, result.best_f
+
+
+# ---- 1, 2: the peers ---------------------------------------------------------------------
+
+
+def peers(problem, budget: Budget, ours: tuple[float, float]) -> None:
+    lower, upper = problem.bounds
+    wall, best = ours
+    print("1-2. PSO against the libraries users would pick instead (same objective, budget)")
+    print(f"  {'implementation':44s} {'wall s':>9s} {'ratio':>8s} {'final cost':>12s}")
+    print(f"  {'uavbench pso (swarm at once)':44s} {wall:9.3f} {1.0:8.1f} {best:12.2f}")
+    try:
+        from mealpy import PSO, FloatVar
+
+        def one_path(x):
+            return float(problem.evaluate(np.asarray(x)[None, :])[0])
+
+        model = PSO.OriginalPSO(epoch=budget.iterations, pop_size=500, c1=1.5, c2=1.5, w=0.4)
+        task = {"obj_func": one_path, "bounds": FloatVar(lb=lower, ub=upper), "minmax": "min",
+                "log_to": None}
+        solution, peer_wall = timed(lambda: model.solve(task, seed=0))
+        print(f"  {'mealpy OriginalPSO (one path per call)':44s} {peer_wall:9.3f} "
+              f"{peer_wall / wall:8.1f} {solution.target.fitness:12.2f}")
+    except ImportError:
+        print("  mealpy: not installed (pip install -e '.[bench]' in its own venv)")
+    try:
+        import pyswarms
+
+        options = {"c1": 1.5, "c2": 1.5, "w": 0.4}
+        optimizer = pyswarms.single.GlobalBestPSO(n_particles=500, dimensions=problem.dim,
+                                                  options=options, bounds=(lower, upper))
+        (cost, _), peer_wall = timed(lambda: optimizer.optimize(problem.evaluate,
+                                                                iters=budget.iterations,
+                                                                verbose=False))
+        print(f"  {'pyswarms GlobalBestPSO (swarm at once)':44s} {peer_wall:9.3f} "
+              f"{peer_wall / wall:8.1f} {cost:12.2f}")
+    except ImportError:
+        print("  pyswarms: not installed (pip install -e '.[bench]')")
+    print("  ratio = peer wall time / uavbench wall time; peers use w = 0.4 (their default"
+          " form), uavbench w = 1 damped 0.98 (Table 1)\n")
+
+
+# ---- 3: every algorithm -------------------------------------------------------------------
+
+
+class _Timed:
+    """Wraps a problem and adds up the time spent in ``evaluate``."""
+
+    def __init__(self, problem):
+        self.problem, self.name, self.seconds = problem, problem.name, 0.0
+        self.dim, self.bounds = problem.dim, problem.bounds
+
+    def evaluate(self, X):
+        t0 = time.perf_counter()
+        f = self.problem.evaluate(X)
+        self.seconds += time.perf_counter() - t0
+        return f
+
+
+def registry(problem, budget: Budget) -> None:
+    print("3. every registered algorithm, one run each")
+    print(f"  {'algorithm':24s} {'wall s':>8s} {'evals':>8s} {'evals/s':>10s} "
+          f"{'in cost':>8s} {'discarded':>10s} {'final cost':>12s}")
+    for key, algorithm in ALGORITHMS.items():
+        encoding = "spherical" if key == "spso" else "cartesian"
+        target = problem if encoding == problem.encoding.name else \
+            build_problem({**_fields(problem), "encoding": encoding})
+        wrapped = _Timed(target)
+        result, wall = timed(run, algorithm, algorithm.Params(), wrapped, budget,
+                             run_rng(0, key, problem.name))
+        print(f"  {algorithm.label:24s} {wall:8.3f} {result.evaluations:8d} "
+              f"{result.evaluations / wall:10.0f} {wrapped.seconds / wall:8.0%} "
+              f"{result.evaluations_discarded:10d} {result.best_f:12.2f}")
+    print("  in cost: share of the wall time inside the cost; the rest is the optimizer's"
+          " own work.\n  discarded: SPSO's exact asynchronous best moves rows speculatively"
+          " (see algorithms/pso.py)\n")
+
+
+def _fields(problem) -> dict:
+    s = problem.scenario
+    return {"kind": "terrain", "name": s.name, "dem": s.dem, "start": s.start.tolist(),
+            "end": s.end.tolist(), "threats": s.threats.tolist(),
+            "z_bounds": list(s.z_bounds), "cost": problem.cost,
+            "encoding": problem.encoding.name, "waypoints": problem.waypoints}
+
+
+# ---- 4: how the cost grows -----------------------------------------------------------------
+
+
+def evals_per_second(problem, n: int, repeat: float = 0.3) -> float:
+    rng = np.random.default_rng(0)
+    lower, upper = problem.bounds
+    X = lower + (upper - lower) * rng.random((n, problem.dim))
+    problem.evaluate(X)
+    count, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < repeat:
+        problem.evaluate(X)
+        count += n
+    return count / (time.perf_counter() - t0)
+
+
+def scaling(problem) -> None:
+    base = _fields(problem)
+    print("4. cost growth (spso cost, Cartesian; per-path time relative to the first row)")
+    for label, variants in (
+        ("waypoints K", [(k, {"waypoints": k}) for k in (5, 10, 20, 40)]),
+        ("threats", [(t, {"threats": _more_threats(problem, t)}) for t in (6, 12, 24, 48)]),
+    ):
+        rows = [(value, evals_per_second(build_problem({**base, **extra}), 500))
+                for value, extra in variants]
+        print(f"  {label:12s} " + "  ".join(
+            f"{value}: {1e6 / rate:6.2f} us/path (x{rows[0][1] / rate:4.1f})" for value, rate in rows))
+    rows = [(n, evals_per_second(problem, n)) for n in (50, 500, 5000)]
+    print("  swarm size   " + "  ".join(f"{n}: {rate:10.0f} paths/s" for n, rate in rows) + "\n")
+
+
+def _more_threats(problem, count: int) -> list[list[float]]:
+    """``count`` threats: the scenario's, then small ones on a grid away from start and end."""
+    s = problem.scenario
+    threats = [list(t) for t in s.threats.tolist()]
+    rows, cols = problem.dem.shape
+    grid = np.stack(np.meshgrid(np.linspace(0.1, 0.9, 12) * cols, np.linspace(0.1, 0.9, 12) * rows),
+                    axis=-1).reshape(-1, 2)
+    for cx, cy in grid:
+        if len(threats) >= count:
+            break
+        if min(np.hypot(cx - s.start[0], cy - s.start[1]),
+               np.hypot(cx - s.end[0], cy - s.end[1])) > 40:
+            threats.append([float(cx), float(cy), 10.0])
+    return threats[:count]
+
+
+# ---- 5: memory and the whole protocol -------------------------------------------------------
+
+
+def memory(name: str, data_dir: str | None) -> None:
+    code = ("import sys; from experiments.bench import _one_run; _one_run(sys.argv[1], "
+            "sys.argv[2] if len(sys.argv) > 2 else None)")
+    args = [sys.executable, "-c", code, name] + ([data_dir] if data_dir else [])
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    subprocess.run(args, cwd=ROOT, check=True)
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    print(f"5. peak resident memory of one fwlpso run in a fresh process: {peak / 1024:.0f} MB"
+          + (" (at least)" if peak == before else ""))
+
+
+def _one_run(name: str, data_dir: str | None) -> None:
+    problem, _ = scenario_problem(name, data_dir)
+    algorithm = ALGORITHMS["fwlpso"]
+    run(algorithm, algorithm.Params(), problem, Budget(150), run_rng(0, "fwlpso", problem.name))
+
+
+def protocol(data_dir: str | None) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        args = [sys.executable, "-m", "experiments.sweep", "experiment=table2",
+                f"results_dir={tmp}", "progress=false"]
+        if data_dir:
+            args.append(f"data_dir={data_dir}")
+        t0 = time.perf_counter()
+        subprocess.run(args, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    print(f"   table2 protocol (8 algorithms x 4 scenarios x 50 seeds, N = 500, T = 150): "
+          f"{wall:.1f} s wall on {os.cpu_count()} cores; peak resident memory of the largest "
+          f"process {peak / 1024:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()
