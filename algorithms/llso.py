@@ -165,7 +165,8 @@ def exemplar_ranks(level: int, m: int, size: int,
 
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:
     """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow."""
-    z = np.exp(pressure * (records - records.max()))
+    with np.errstate(under="ignore"):  # a vanishing weight is exactly 0
+        z = np.exp(pressure * (records - records.max()))
     return z / z.sum()
 
 

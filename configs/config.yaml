@@ -15,6 +15,8 @@ seed: 0                      # one run's seed (experiments.run without -m)
 budget:
   iterations: 150            # T_m (Table 1)
   evaluations: null          # or a function-evaluation budget (equal_fe)
+initialisation:
+  max_redraws: 1000          # redraw the initial population until one cost is finite (0: eq. 7 once)
 data_dir: null               # DEM directory; else $UAVBENCH_DATA_DIR, else ~/.cache/uavbench/dem
 results_dir: results
 n_jobs: 2                    # experiments.sweep workers (-1: every core)

@@ -32,6 +32,10 @@ def make_specs(cfg: DictConfig, seeds: list[int] | None = None) -> list[dict]:
     params = dataclasses.asdict(build_params(name, algorithm.get("params") or {}))
     budget = dict(container["budget"])
     Budget(**budget)  # refuse a bad budget before any run starts
+    redraws = container.get("initialisation", {}).get("max_redraws", 0)
+    if isinstance(redraws, bool) or not isinstance(redraws, int) or redraws < 0:
+        raise ValueError(f"initialisation.max_redraws: expected an integer >= 0, "
+                         f"got {redraws!r}")
     if seeds is None:
         seeds = container.get("seeds") or [container["seed"]]
     check_seeds(seeds)
@@ -43,6 +47,7 @@ def make_specs(cfg: DictConfig, seeds: list[int] | None = None) -> list[dict]:
         "encoding": algorithm.get("encoding"),
         "problem": container["problem"],
         "budget": budget,
+        "max_redraws": redraws,
         "results_dir": str(container.get("results_dir", "results")),
     }
     if container["problem"].get("kind") == "facade":
@@ -74,7 +79,8 @@ def _fill_single(spec: dict, directory: Path) -> dict:
     params = algorithm.Params(**spec["params"])
     problem = build_problem(spec["problem"], spec["encoding"])
     rng = run_rng(spec["seed"], spec["algorithm"], problem.name)
-    result = run(algorithm, params, problem, Budget(**spec["budget"]), rng)
+    result = run(algorithm, params, problem, Budget(**spec["budget"]), rng,
+                 spec.get("max_redraws", 0))
     result.curve.to_parquet(directory / "curve.parquet", index=False)
     terms = {f"term_{k}": float(np.asarray(v)[0])
              for k, v in problem.terms(result.best_x[None, :]).items()}

@@ -69,11 +69,21 @@ class Counter:
 
 
 def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Generator,
-          counter: Counter) -> Any:
-    """Initialise the algorithm and tell it its first population."""
+          counter: Counter, max_redraws: int = 0) -> Any:
+    """Initialise the algorithm and tell it its first population.
+
+    With ``max_redraws > 0`` the whole initial population is drawn again (the algorithm's
+    own ``init``), up to that many times, until one candidate has a finite cost; every
+    redraw's evaluations are counted. The protocol choice of spec algorithms.md §12, the
+    same for every algorithm: ``initialisation.max_redraws`` in the config.
+    """
     lower, upper = problem.bounds
-    state, X = algorithm.init(params, lower, upper, rng)
-    return algorithm.tell(params, state, X, counter.evaluate(problem, X))
+    for _ in range(max_redraws + 1):
+        state, X = algorithm.init(params, lower, upper, rng)
+        fitness = counter.evaluate(problem, X)
+        if np.isfinite(fitness).any():
+            break
+    return algorithm.tell(params, state, X, fitness)
 
 
 def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
@@ -87,11 +97,11 @@ def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
 
 
 def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
-        rng: np.random.Generator) -> RunResult:
+        rng: np.random.Generator, max_redraws: int = 0) -> RunResult:
     """One optimisation run; the best-so-far is recorded after every iteration."""
     t0 = time.perf_counter()
     counter = Counter()
-    state = start(algorithm, params, problem, rng, counter)
+    state = start(algorithm, params, problem, rng, counter, max_redraws)
     iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
         [algorithm.best(state)[1]]
     while not _spent(budget, state.iteration, evaluations[-1]):

@@ -149,11 +149,13 @@ def rank_sum_test(reference: Sequence[float], rival: Sequence[float],
 def pairwise_tests(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
                    block: str | None = "problem", reference: str = "fwlpso",
                    alpha: float = 0.05, test: str = "mannwhitneyu",
-                   order: Sequence[str] | None = None) -> pd.DataFrame:
+                   order: Sequence[str] | None = None,
+                   block_order: Sequence[str] | None = None) -> pd.DataFrame:
     """Reference vs each rival within each block: rank-sum test, Holm, A12.
 
     ``reference_is`` is "better" / "worse" where the Holm-adjusted p is below ``alpha``
     (direction from A12), else "no difference". ``block=None``: the table is one block.
+    Methods and blocks: those of ``order`` / ``block_order`` first, then by first appearance.
     """
     check_alpha(alpha)
     costs, groups, blocks = _columns(table, value, group, block)
@@ -162,7 +164,7 @@ def pairwise_tests(table: pd.DataFrame, value: str = "best_f", group: str = "alg
         raise ValueError(f"reference: {reference!r} is not a value of column {group!r}; "
                          f"known: {known}")
     rows = []
-    for b in _ordered(blocks, None):
+    for b in _ordered(blocks, block_order):
         in_block = blocks == b
         x = costs[in_block & (groups == reference)]
         if x.size == 0:
@@ -232,7 +234,8 @@ class FriedmanResult:
 
 def block_matrix(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
                  block: str | None = "problem", aggregate: str = "mean",
-                 order: Sequence[str] | None = None) -> tuple[pd.DataFrame, list]:
+                 order: Sequence[str] | None = None,
+                 block_order: Sequence[str] | None = None) -> tuple[pd.DataFrame, list]:
     """(blocks x methods matrix of the per-block aggregate, blocks dropped as incomplete)."""
     if aggregate not in AGGREGATES:
         raise ValueError(f"aggregate: expected one of {AGGREGATES}, got {aggregate!r}")
@@ -240,7 +243,8 @@ def block_matrix(table: pd.DataFrame, value: str = "best_f", group: str = "algor
     frame = pd.DataFrame({"block": blocks, "group": groups, "cost": costs})
     reduce = np.mean if aggregate == "mean" else np.median
     matrix = frame.groupby(["block", "group"], sort=False)["cost"].agg(reduce).unstack("group")
-    matrix = matrix.reindex(index=_ordered(blocks, None), columns=_ordered(groups, order))
+    matrix = matrix.reindex(index=_ordered(blocks, block_order),
+                            columns=_ordered(groups, order))
     complete = matrix.notna().all(axis=1)
     return matrix[complete].rename_axis(index=None, columns=None), \
         [b for b in matrix.index[~complete]]
@@ -283,9 +287,10 @@ def critical_difference(k: int, n_blocks: int, alpha: float = 0.05) -> float:
 
 def friedman(table: pd.DataFrame, value: str = "best_f", group: str = "algorithm",
              block: str | None = "problem", aggregate: str = "mean", alpha: float = 0.05,
-             order: Sequence[str] | None = None) -> FriedmanResult:
+             order: Sequence[str] | None = None,
+             block_order: Sequence[str] | None = None) -> FriedmanResult:
     """Friedman test over blocks on the per-block aggregate, average ranks, Nemenyi CD."""
-    matrix, dropped = block_matrix(table, value, group, block, aggregate, order)
+    matrix, dropped = block_matrix(table, value, group, block, aggregate, order, block_order)
     if matrix.shape[1] < 2 or matrix.shape[0] < 1:
         raise ValueError(f"friedman: needs >= 2 methods in >= 1 complete block; got "
                          f"{matrix.shape[1]} method(s), {matrix.shape[0]} complete block(s)")
@@ -330,10 +335,15 @@ def plot_cd_diagram(average_ranks: pd.Series, cd: float, title: str | None = Non
     left = (k + 1) // 2                       # best half labelled on the left
     rows = max(left, k - left)
     height = 1.2 + 0.28 * (rows + len(cliques))
-    fig = Figure(figsize=(7.0, height))
+    # side margins wide enough for the longest "name (rank)" label at 9 pt
+    margin_in = 0.3 + 0.075 * max(len(n) + 7 for n in names)
+    width = 4.0 + 2.0 * margin_in
+    fig = Figure(figsize=(width, height))
     ax = fig.add_axes((0.02, 0.02, 0.96, 0.96))
     low, high = 1, max(k, 2)
-    ax.set_xlim(low - 1.6, high + 1.6)
+    share = margin_in / (0.96 * width)            # margin as a fraction of the axes
+    margin = share * (high - low) / (1.0 - 2.0 * share)
+    ax.set_xlim(low - margin, high + margin)
     ax.set_ylim(-(rows + 1.2) * 0.3 - 0.1, 0.75)
     ax.axis("off")
     # rank axis with integer ticks

@@ -39,7 +39,7 @@ def canonical_json(obj: object) -> str:
 def run_key(spec: dict) -> str:
     """Content hash of what determines a run's numbers (not where its data lives)."""
     keyed = {k: spec[k] for k in ("experiment", "variant", "algorithm", "params", "encoding",
-                                  "problem", "seed", "budget", "game") if k in spec}
+                                  "problem", "seed", "budget", "max_redraws", "game") if k in spec}
     keyed["problem"] = {k: v for k, v in dict(keyed.get("problem", {})).items()
                         if k != "data_dir"}
     return hashlib.sha256(canonical_json(keyed).encode()).hexdigest()[:16]

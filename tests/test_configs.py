@@ -6,7 +6,6 @@ import dataclasses
 from pathlib import Path
 
 import pytest
-import yaml
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -30,10 +29,12 @@ def test_every_registry_key_has_a_config_and_the_reverse():
 
 @pytest.mark.parametrize("key", sorted(ALGORITHMS))
 def test_algorithm_config_states_the_code_defaults(key):
-    config = yaml.safe_load((CONFIGS / "algorithm" / f"{key}.yaml").read_text())
+    cfg = _compose([f"algorithm={key}"])
+    config = OmegaConf.to_container(cfg.algorithm, resolve=True)
     assert config["name"] == key
     defaults = dataclasses.asdict(ALGORITHMS[key].Params())
-    assert config["params"] == defaults
+    listed = {k: list(v) if isinstance(v, tuple) else v for k, v in defaults.items()}
+    assert config["params"] == listed
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)

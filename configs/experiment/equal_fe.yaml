@@ -16,7 +16,7 @@ sweep:
   variants: {default: []}
   algorithm_overrides:
     tpcso: [algorithm.params.iterations=302]     # 75,500 / 250 evaluations per iteration
-    acvdepso: [algorithm.params.iterations=151]  # 75,500 / 501
+    acvdepso: [algorithm.params.iterations=151]  # about 75,500 / 501
 
 hydra:
   launcher:

@@ -1,0 +1,20 @@
+# ACVDEPSO [47] (reconstructed: no full text or code was available; spec algorithms.md §8.2):
+# a PSO / DE hybrid with an adaptive Cauchy perturbation of the global best.
+name: acvdepso
+encoding: cartesian
+params:
+  population_size: 500        # N (§4.1)
+  inertia: 1.0                # c0 ("all PSO variants", §4.1)
+  inertia_damping: 0.98       # omega_damp
+  cognitive: 1.5              # c1
+  social: 1.5                 # c2
+  velocity_fraction: 0.5      # alpha (spec R7)
+  initial_velocity: uniform
+  boundary: clip
+  gbest_update: synchronous
+  redraw_until_feasible: false
+  max_redraws: 1000
+  de_scale: 0.5               # F of the DE/rand/1/bin move on the personal bests
+  de_crossover: 0.9           # CR
+  cauchy_scale: 0.1           # lambda_0: lambda_t = lambda_0 (1 - t / T)
+  iterations: ${budget.iterations}  # T_m, the Cauchy schedule's horizon: the run's budget

@@ -1,0 +1,285 @@
+"""One self-contained report page from one or more results directories.
+
+``build_report(dirs)`` reads ``runs.parquet`` (or ``runs.csv``) and, where present,
+``curves.parquet`` (or ``curves.csv``) from each directory and writes, under ``out``:
+
+- ``index.html``: one page, figures inline as base64 PNG, tables as HTML, the statistics;
+- per experiment, ``<experiment>/table2.{csv,md,tex}``, ``<experiment>/stats/*`` and
+  ``<experiment>/figures/*.png``.
+
+An experiment whose runs of one algorithm carry more than one ``params`` setting is a
+sensitivity experiment: it gets the sensitivity figure and table (a Table 2 or a test
+would mix settings). Any other experiment gets Table 2, the statistics (reference vs
+rivals per scenario, Friedman over scenarios), Fig. 4 per scenario, Fig. 5 over
+iterations and over evaluations, boxplots and histograms. A figure whose inputs are
+absent (no DEM, no curves, no ``path`` column) is skipped with a note on the page. Nothing
+here runs an optimizer.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import re
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+from experiments import stats
+from paper_figures import MissingInput, algorithm_labels, algorithm_order, scenario_order
+from paper_figures.convergence import plot_convergence
+from paper_figures.distributions import plot_boxplots, plot_histograms
+from paper_figures.paths import TopView, plot_paths
+from paper_figures.published import SCALE
+from paper_figures.sensitivity import plot_sensitivity, sensitivity_summary
+from paper_figures.table2 import notes as table2_notes
+from paper_figures.table2 import table2, table2_wide, write_table2
+
+STYLE = """body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}
+table{border-collapse:collapse;font-size:12px;margin:.5em 0}
+td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}
+figure{margin:1em 0}img{max-width:100%}.note{color:#8a4b00}
+figcaption{font-size:13px;color:#333}"""
+
+
+def read_results_dir(directory: str | Path) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """(runs, curves or None) of one results directory (Parquet preferred, else CSV)."""
+    directory = Path(directory)
+    runs = _read_first(directory, "runs")
+    if runs is None:
+        raise ValueError(f"{directory}: no runs.parquet or runs.csv")
+    if "experiment" not in runs.columns:
+        runs = runs.assign(experiment=directory.name)
+    curves = _read_first(directory, "curves")
+    if curves is not None and "experiment" not in curves.columns:
+        curves = curves.assign(experiment=directory.name)
+    return runs, curves
+
+
+def load_results(dirs: Sequence[str | Path]) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """All runs (and curves) of several results directories, concatenated."""
+    if not dirs:
+        raise ValueError("results: give at least one results directory")
+    loaded = [read_results_dir(d) for d in dirs]
+    runs = pd.concat([r for r, _ in loaded], ignore_index=True)
+    curves = [c for _, c in loaded if c is not None]
+    return runs, (pd.concat(curves, ignore_index=True) if curves else None)
+
+
+def is_sensitivity(runs: pd.DataFrame) -> bool:
+    """True if some algorithm's runs carry more than one distinct ``params`` setting."""
+    if "params" not in runs.columns:
+        return False
+    canonical = runs["params"].map(lambda p: json.dumps(json.loads(p) if isinstance(p, str)
+                                                        else p, sort_keys=True))
+    return bool((canonical.groupby(runs["algorithm"].astype(str)).nunique() > 1).any())
+
+
+def figure_png(fig: Figure, dpi: int = 110) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()
+
+
+class _Page:
+    """The HTML being written, and the PNG files beside it."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.parts: list[str] = []
+        self.figures: list[str] = []
+        self.skipped: list[str] = []
+
+    def add(self, text: str) -> None:
+        self.parts.append(text)
+
+    def heading(self, level: int, text: str) -> None:
+        self.add(f"<h{level}>{html.escape(text)}</h{level}>")
+
+    def note(self, text: str, slug: str | None = None) -> None:
+        ident = f' id="skip-{slug}"' if slug else ""
+        self.add(f'<p class="note"{ident}>{html.escape(text)}</p>')
+
+    def table(self, frame: pd.DataFrame, index: bool = False) -> None:
+        self.add(frame.to_html(index=index, index_names=False, na_rep="", border=0,
+                               float_format=lambda x: stats.format_number(x, 5)))
+
+    def figure(self, slug: str, caption: str, make: Callable[[], Figure],
+               folder: Path) -> None:
+        """Draw, save and inline one figure; on ``MissingInput`` write why it is skipped."""
+        try:
+            fig = make()
+        except MissingInput as reason:
+            self.skipped.append(slug)
+            self.note(f"{caption}: skipped ({reason}).", slug)
+            return
+        png = figure_png(fig)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / f"{slug}.png").write_bytes(png)
+        data = base64.b64encode(png).decode("ascii")
+        self.figures.append(slug)
+        self.add(f'<figure id="fig-{slug}"><img alt="{html.escape(caption)}" '
+                 f'src="data:image/png;base64,{data}"><figcaption>'
+                 f'{html.escape(caption)}</figcaption></figure>')
+
+    def html(self, title: str) -> str:
+        return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
+                f"{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
+                + "\n".join(self.parts) + "\n</body></html>\n")
+
+
+def build_report(dirs: Sequence[str | Path], out: str | Path = "results/report",
+                 data_dir: str | Path | None = None, value: str = "best_f",
+                 reference: str = "fwlpso", alpha: float = 0.05, scale: float = SCALE,
+                 aggregate: str = "mean",
+                 views: Mapping[str, TopView] | None = None) -> Path:
+    """Write the report; returns the path of ``index.html``.
+
+    ``views`` maps a scenario name to its DEM and threats for Fig. 4 (otherwise they come
+    from ``problems.terrain`` with ``data_dir``).
+    """
+    stats.check_alpha(alpha)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs, curves = load_results(dirs)
+    page = _Page(out)
+    page.heading(1, "uavbench report")
+    page.add(f"<p>Sources: {html.escape(', '.join(str(d) for d in dirs))}. "
+             f"{len(runs)} runs. Costs times {scale:g} (the paper's Table 2 units) unless "
+             f"said otherwise. Generated from stored results only.</p>")
+    for experiment in sorted(runs["experiment"].astype(str).unique()):
+        chosen = runs[runs["experiment"].astype(str) == experiment]
+        chosen_curves = (curves[curves["experiment"].astype(str) == experiment]
+                         if curves is not None else None)
+        folder = out / _slug(experiment)
+        page.heading(2, f"Experiment {experiment}")
+        page.add(f"<p>{len(chosen)} runs; algorithms: "
+                 f"{html.escape(', '.join(algorithm_order(chosen['algorithm'])))}; "
+                 f"scenarios: {html.escape(', '.join(scenario_order(chosen['problem'])))}"
+                 f".</p>")
+        if is_sensitivity(chosen):
+            _sensitivity_section(page, experiment, chosen, folder, value, scale)
+        else:
+            _comparison_section(page, experiment, chosen, chosen_curves, folder, value,
+                                reference, alpha, scale, aggregate, data_dir, views or {})
+    index = out / "index.html"
+    index.write_text(page.html("uavbench report"), encoding="utf-8")
+    return index
+
+
+def _comparison_section(page: _Page, experiment: str, runs: pd.DataFrame,
+                        curves: pd.DataFrame | None, folder: Path, value: str,
+                        reference: str, alpha: float, scale: float, aggregate: str,
+                        data_dir: str | Path | None, views: Mapping[str, TopView]) -> None:
+    slug = _slug(experiment)
+    if value not in runs.columns:
+        page.note(f"Table 2, statistics and figures: skipped (the runs have no {value!r} "
+                  f"column).", f"{slug}-all")
+        return
+    labels = algorithm_labels(runs)
+    scenarios = scenario_order(runs["problem"])
+    figures = folder / "figures"
+    # Table 2
+    page.heading(3, "Table 2: final cost, mean and std, beside the paper")
+    table = table2(runs, value, scale)
+    page.table(table2_wide(table), index=True)
+    page.add("<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in table2_notes(table, scale))
+             + "</ul>")
+    write_table2(runs, folder, value, scale)
+    # statistics
+    page.heading(3, "Statistics")
+    _stats_block(page, slug, runs, folder, value, reference, alpha, aggregate, labels)
+    # Fig. 4, per scenario
+    page.heading(3, "Fig. 4: top view of the best paths")
+    for scenario in scenarios:
+        def draw(s: str = scenario) -> Figure:
+            if "path" not in runs.columns:
+                raise MissingInput("the runs have no 'path' column")
+            return plot_paths(runs, s, views.get(s), data_dir, value)
+        page.figure(f"{slug}-paths-{_slug(scenario)}", f"Fig. 4, scenario {scenario}", draw,
+                    figures)
+    # Fig. 5, over iterations and over evaluations
+    page.heading(3, "Fig. 5: convergence")
+    for axis in ("iteration", "evaluations"):
+        def draw(x: str = axis) -> Figure:
+            if curves is None or curves.empty:
+                raise MissingInput("no curves.parquet / curves.csv")
+            return plot_convergence(curves, scenarios, x, scale, labels)
+        page.figure(f"{slug}-convergence-{axis}", f"Fig. 5, best cost over {axis}", draw,
+                    figures)
+    # distributions
+    page.heading(3, "Distributions of the final cost")
+    page.figure(f"{slug}-boxplots", "Final cost per algorithm (boxplots)",
+                lambda: plot_boxplots(runs, value, scale, scenarios), figures)
+    for scenario in scenarios:
+        page.figure(f"{slug}-histograms-{_slug(scenario)}",
+                    f"Final cost histograms, scenario {scenario}",
+                    lambda s=scenario: plot_histograms(runs, s, value, scale), figures)
+
+
+def _stats_block(page: _Page, slug: str, runs: pd.DataFrame, folder: Path, value: str,
+                 reference: str, alpha: float, aggregate: str,
+                 labels: dict[str, str]) -> None:
+    algorithms = algorithm_order(runs["algorithm"])
+    scenarios = scenario_order(runs["problem"])
+    if len(algorithms) < 2:
+        page.note("Statistics: skipped (one algorithm only).", f"{slug}-stats")
+        return
+    pairwise = None
+    if reference in algorithms:
+        pairwise = stats.pairwise_tests(runs, value, "algorithm", "problem", reference, alpha,
+                                        order=algorithms, block_order=scenarios)
+        page.add(f"<p>Wilcoxon rank-sum (scipy.stats.mannwhitneyu, two-sided) of "
+                 f"{html.escape(reference)} against each rival per scenario, Holm-corrected "
+                 f"across rivals; A12 = P({html.escape(reference)} &lt; rival) + "
+                 f"&frac12;P(tie): above 0.5 the reference costs less. Medians in the "
+                 f"cost's own units (not scaled). "
+                 f"{html.escape(stats.INF_NOTE)}</p>")
+        page.table(pairwise)
+        page.table(stats.outcome_counts(pairwise))
+    else:
+        page.note(f"Rank-sum tests: skipped (reference {reference!r} not in the runs).",
+                  f"{slug}-pairwise")
+    result = stats.friedman(runs, value, "algorithm", "problem", aggregate, alpha,
+                            order=algorithms, block_order=scenarios)
+    page.add(f"<p>Friedman test over scenarios on the per-scenario {aggregate}; Nemenyi "
+             f"critical difference at alpha = {alpha}.</p>")
+    page.table(stats.friedman_summary(result))
+    page.table(result.average_ranks.rename("average rank").rename_axis("algorithm")
+               .reset_index())
+    stats.write_stats(folder / "stats", pairwise, result, labels)
+    page.figure(f"{slug}-cd-diagram", "Critical-difference diagram (Nemenyi)",
+                lambda: stats.plot_cd_diagram(result.average_ranks, result.cd,
+                                              labels=labels), folder / "figures")
+
+
+def _sensitivity_section(page: _Page, experiment: str, runs: pd.DataFrame, folder: Path,
+                         value: str, scale: float) -> None:
+    slug = _slug(experiment)
+    page.heading(3, "Parameter sensitivity")
+    if value not in runs.columns:
+        page.note(f"Sensitivity: skipped (the runs have no {value!r} column).",
+                  f"{slug}-sensitivity")
+        return
+    summary = sensitivity_summary(runs, value, scale)
+    page.table(summary)
+    folder.mkdir(parents=True, exist_ok=True)
+    summary.to_csv(folder / "sensitivity.csv", index=False)
+    page.figure(f"{slug}-sensitivity", "Median final cost against each varied parameter",
+                lambda: plot_sensitivity(runs, value, scale), folder / "figures")
+
+
+def _read_first(directory: Path, stem: str) -> pd.DataFrame | None:
+    for suffix in (".parquet", ".csv"):
+        path = directory / f"{stem}{suffix}"
+        if path.is_file():
+            return stats.read_table(path)
+    return None
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", str(text)).strip("-") or "x"

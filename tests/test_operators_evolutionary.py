@@ -1,0 +1,292 @@
+"""DE and GA operators on tiny hand-made populations, and their runs (algorithms/de.py, ga.py)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pytest
+
+from algorithms import de, ga
+from algorithms.base import clip_to_box, uniform_in_box
+from experiments.runner import Budget, Counter, iterate, run, start
+from experiments.seeding import run_rng
+from problems import Sphere
+
+
+@dataclass
+class Recording:
+    """Sphere that counts evaluate calls and records how far any row left the box."""
+
+    inner: Sphere
+    inf_rows: int = 0                     # the first ``inf_rows`` rows evaluated cost +inf
+    calls: int = 0
+    rows: int = 0
+    outside: float = 0.0
+    name: str = field(default="recording")
+
+    @property
+    def dim(self) -> int:
+        return self.inner.dim
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.inner.bounds
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        lower, upper = self.bounds
+        self.outside = max(self.outside, float(np.max(lower - X)), float(np.max(X - upper)))
+        f = self.inner.evaluate(X)
+        seen = self.rows + np.arange(X.shape[0])
+        self.calls += 1
+        self.rows += X.shape[0]
+        return np.where(seen < self.inf_rows, np.inf, f)
+
+
+# ---- DE operators ------------------------------------------------------------------------
+
+
+def test_de_mutation_and_crossover_by_hand() -> None:
+    X = np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 1.0], [2.0, 4.0], [4.0, 4.0]])
+    donors = np.array([[1, 2, 3], [4, 0, 2]])          # targets 0 and 1
+    scale = np.array([[0.5, 0.25], [0.5, 0.5]])
+    cross = np.array([[True, False], [True, True]])
+    lower, upper = np.zeros(2), np.full(2, 4.0)
+    U = de.trial_vectors(X, slice(0, 2), donors, scale, cross, lower, upper)
+    # target 0: y = x1 + beta o (x2 - x3) = [1 + 0.5 (1), 2 + 0.25 (-3)] = [1.5, 1.25];
+    # only j = 0 crosses, j = 1 keeps the target's 0
+    # target 1: y = x4 + 0.5 (x0 - x2) = [4 - 1.5, 4 - 0.5]; both coordinates cross
+    np.testing.assert_array_equal(U, [[1.5, 0.0], [2.5, 3.5]])
+    # the mutant is clipped to the box: x3 + 0.8 (x4 - x0) = [5.2, 7.2] -> [4, 4]
+    U = de.trial_vectors(X, slice(0, 1), np.array([[3, 4, 0]]), np.full((1, 2), 0.8),
+                         np.ones((1, 2), bool), lower, upper)
+    np.testing.assert_array_equal(U, [[4.0, 4.0]])
+
+
+def test_binomial_mask_forces_one_index() -> None:
+    rng = np.random.default_rng(3)
+    none = de.binomial_mask(rng, 50, 7, 0.0)
+    np.testing.assert_array_equal(none.sum(axis=1), np.ones(50))   # j_rand only
+    assert len(set(np.flatnonzero(none) % 7)) > 1                  # j_rand varies by row
+    assert de.binomial_mask(rng, 5, 7, 1.0).all()
+    rate = de.binomial_mask(rng, 4000, 10, 0.2).mean()
+    assert abs(rate - (0.2 + 0.8 / 10)) < 0.01                     # CR plus the forced one
+
+
+def test_distinct_others() -> None:
+    rng = np.random.default_rng(0)
+    D = de.distinct_others(rng, 4, 3)
+    for i, row in enumerate(D):  # with n = 4 the three donors are exactly the other indices
+        assert sorted(row) == sorted(set(range(4)) - {i})
+    D = np.concatenate([de.distinct_others(rng, 6, 3) for _ in range(2000)])
+    rows = np.tile(np.arange(6), 2000)
+    S = np.sort(D, axis=1)
+    assert (D != rows[:, None]).all() and (S[:, :-1] != S[:, 1:]).all()
+    # every (target, donor slot) sees the 5 other indices about equally often
+    counts = np.array([[np.sum(D[rows == i, s] == j) for j in range(6)] for i in range(6)
+                       for s in range(3)])
+    assert counts[counts > 0].min() > 330 and counts.max() < 470   # expected 400 each
+
+
+def test_chunk_end() -> None:
+    donors = np.array([[3, 4, 5], [2, 3, 4], [1, 5, 6], [0, 1, 2], [5, 6, 0],
+                       [0, 1, 2], [1, 2, 3]])
+    assert de.chunk_end(donors, 0) == 2      # target 2 uses target 1 of the chunk [0, 2)
+    assert de.chunk_end(donors, 2) == 3      # target 3 uses target 2
+    assert de.chunk_end(donors, 3) == 6      # targets 4, 5 use none of 3..; target 6 uses 3
+    assert de.chunk_end(donors, 6) == 7      # the last target ends the generation
+
+
+def _de_state(X: np.ndarray, fitness: np.ndarray) -> de.State:
+    lower, upper = np.full(2, -10.0), np.full(2, 10.0)
+    return de.State(lower=lower, upper=upper, X=X, fitness=fitness, best_x=X[0],
+                    best_f=float(fitness[0]), initialised=True, pending=slice(0, 3), cursor=0)
+
+
+@pytest.mark.parametrize("selection, rows, costs", [
+    ("strict", [[0, 0], [8, 8], [2, 2]], [1.0, 1.5, 3.0]),       # an equal trial is refused
+    ("non_strict", [[9, 9], [8, 8], [2, 2]], [1.0, 1.5, 3.0]),   # ... and accepted with "<="
+])
+def test_de_selection(selection: str, rows: list, costs: list) -> None:
+    params = de.Params(population_size=4, selection=selection)
+    state = _de_state(np.array([[0.0, 0], [1, 1], [2, 2]]), np.array([1.0, 2.0, 3.0]))
+    trials = np.array([[9.0, 9], [8, 8], [7, 7]])
+    state = de.tell(params, state, trials, np.array([1.0, 1.5, 4.0]))
+    np.testing.assert_array_equal(state.X, rows)
+    np.testing.assert_array_equal(state.fitness, costs)
+    assert de.best(state)[1] == 1.0 and state.best_x.tolist() == [0, 0]   # best only on "<"
+    assert state.iteration == 1 and state.cursor == 0 and state.donors is None
+
+
+def _reference_de(params: de.Params, problem: Sphere, generations: int,
+                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The YPEA107 particle-by-particle loop, with the same draws as the batched code."""
+    lower, upper = problem.bounds
+    n, dim = params.population_size, problem.dim
+    X = uniform_in_box(rng, lower, upper, n)
+    f = problem.evaluate(X)
+    for _ in range(generations):
+        donors, scale, cross = de.draw_generation(params, n, dim, rng)
+        for i in range(n):
+            a, b, c = donors[i]
+            y = clip_to_box(X[a] + scale[i] * (X[b] - X[c]), lower, upper)
+            u = np.where(cross[i], y, X[i])
+            fu = problem.evaluate(u[None, :])[0]
+            if fu < f[i]:
+                X[i], f[i] = u, fu
+    return X, f
+
+
+def test_de_chunked_in_place_equals_sequential_loop() -> None:
+    problem = Recording(Sphere(dim=4, shift=3.0))
+    params = de.Params(population_size=12)
+    rng, counter = np.random.default_rng(11), Counter()
+    state = start(de.ALGORITHM, params, problem, rng, counter)
+    for _ in range(15):
+        state = iterate(de.ALGORITHM, params, state, problem, rng, counter)
+    X, f = _reference_de(params, Sphere(dim=4, shift=3.0), 15, np.random.default_rng(11))
+    np.testing.assert_array_equal(state.X, X)
+    np.testing.assert_array_equal(state.fitness, f)
+    assert counter.computed == 12 * 16                  # exactly N per generation
+    assert problem.calls > 2 * 15                       # the generations were chunked
+    # generational replacement is a different algorithm on the same draws
+    params_g = replace(params, replacement="generational")
+    rng = np.random.default_rng(11)
+    state_g = start(de.ALGORITHM, params_g, Sphere(dim=4, shift=3.0), rng, Counter())
+    for _ in range(15):
+        state_g = iterate(de.ALGORITHM, params_g, state_g, Sphere(dim=4, shift=3.0), rng,
+                          Counter())
+    assert not np.array_equal(state_g.X, X)
+
+
+def test_de_params_refused() -> None:
+    with pytest.raises(ValueError, match=r"de.replacement.*in_place"):
+        de.Params(replacement="sync")
+    with pytest.raises(ValueError, match=r"de.scale_min"):
+        de.Params(scale_min=0.9, scale_max=0.8)
+    with pytest.raises(ValueError, match=r"de.population_size"):
+        de.Params(population_size=3)
+
+
+# ---- GA operators ------------------------------------------------------------------------
+
+
+def test_ga_blend_crossover_by_hand() -> None:
+    x1, x2 = np.array([[0.0, 2.0]]), np.array([[4.0, 6.0]])
+    children = ga.blend_crossover(x1, x2, np.array([[0.25, -0.4]]))
+    # alpha o x1 + (1 - alpha) o x2 = [3, -0.8 + 8.4]
+    # alpha o x2 + (1 - alpha) o x1 = [1, -2.4 + 2.8]
+    np.testing.assert_allclose(children, [[3.0, 7.6], [1.0, 0.4]], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("mu, genes", [(0.1, 1), (0.25, 3), (1.0, 10)])
+def test_ga_mutation_changes_ceil_mu_d_genes(mu: float, genes: int) -> None:
+    rng = np.random.default_rng(2)
+    X = np.zeros((200, 10))
+    sigma = np.arange(1.0, 11.0)
+    k = int(np.ceil(mu * 10))
+    assert k == genes
+    Y = ga.gaussian_mutation(X, k, sigma, rng)
+    np.testing.assert_array_equal((Y != 0).sum(axis=1), np.full(200, genes))
+    if genes == 10:  # coordinate j's step has standard deviation sigma_j
+        np.testing.assert_allclose(Y.std(axis=0) / sigma, np.ones(10), atol=0.2)
+
+
+def test_ga_roulette_weights_and_inf_guard() -> None:
+    w = ga.roulette_weights(np.array([1.0, 2.0, np.inf]), 2.0, 8.0)
+    e4, e8 = np.exp(-4.0), np.exp(-8.0)
+    np.testing.assert_allclose(w, [e4 / (e4 + e8), e8 / (e4 + e8), 0.0], rtol=1e-14)
+    np.testing.assert_array_equal(ga.roulette_weights(np.full(4, np.inf), -np.inf, 8.0),
+                                  np.full(4, 0.25))              # no finite cost: uniform
+    np.testing.assert_array_equal(ga.roulette_weights(np.array([0.0, 0.0, np.inf]), 0.0, 8.0),
+                                  [0.5, 0.5, 0.0])               # J_worst = 0: uniform finite
+    assert ga.running_worst(5.0, np.array([1.0, np.inf, 7.0])) == 7.0
+    assert ga.running_worst(5.0, np.array([1.0, np.inf])) == 5.0  # a running maximum
+    assert ga.running_worst(-np.inf, np.array([np.inf])) == -np.inf
+    params = ga.Params(population_size=3)
+    picks = ga.select(params, np.array([1.0, np.inf, np.inf]), 1.0, 500,
+                      np.random.default_rng(0))
+    assert (picks == 0).all()                                    # weight 0 is never drawn
+    picks = ga.select(params, np.full(3, np.inf), -np.inf, 3000, np.random.default_rng(0))
+    assert np.bincount(picks, minlength=3).min() > 900
+
+
+def test_ga_offspring_counts() -> None:
+    assert ga.offspring_counts(ga.Params()) == (350, 150)
+    assert ga.offspring_counts(ga.Params(population_size=10)) == (8, 3)  # 2 round(3.5)
+
+
+def test_ga_truncation_keeps_best_parents_first() -> None:
+    params = ga.Params(population_size=3)
+    X = np.array([[1.0], [5.0], [7.0]])
+    state = ga.State(lower=np.zeros(1), upper=np.full(1, 10.0), X=X,
+                     fitness=np.array([1.0, 5.0, 7.0]), worst=7.0, initialised=True)
+    state = ga.tell(params, state, np.array([[5.5], [9.0], [0.5]]),
+                    np.array([5.0, np.inf, 12.0]))
+    # merged (1, 5, 7 | 5, inf, 12) -> stable sort keeps 1, 5 (parent), 5 (child)
+    np.testing.assert_array_equal(state.X[:, 0], [1.0, 5.0, 5.5])
+    np.testing.assert_array_equal(state.fitness, [1.0, 5.0, 5.0])
+    assert state.worst == 12.0 and state.iteration == 1          # worst finite of the merge
+    assert ga.best(state) == (state.X[0], 1.0)
+
+
+# ---- runs: evaluation counts, determinism, bounds, convergence, infeasible starts ---------
+
+CASES = {
+    "de": (de.ALGORITHM, {}),
+    "de_generational": (de.ALGORITHM, {"replacement": "generational"}),
+    "ga": (ga.ALGORITHM, {}),
+    "ga_tournament": (ga.ALGORITHM, {"selection": "tournament"}),
+}
+
+
+@pytest.mark.parametrize("name", ["de", "ga"])
+def test_evaluation_counts_at_paper_settings(name: str) -> None:
+    algorithm, _ = CASES[name]
+    result = run(algorithm, algorithm.Params(), Sphere(dim=30), Budget(150),
+                 np.random.default_rng(0))
+    assert result.evaluations == 75_500 and result.iterations == 150
+    np.testing.assert_array_equal(np.diff(result.curve["evaluations"]), np.full(150, 500))
+    assert result.evaluations_discarded == 0
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_determinism(case: str) -> None:
+    algorithm, fields = CASES[case]
+    params = algorithm.Params(population_size=20, **fields)
+
+    def once(seed: int):
+        return run(algorithm, params, Sphere(dim=5), Budget(10), run_rng(seed, case, "sphere"))
+
+    a, b, c = once(1), once(1), once(2)
+    np.testing.assert_array_equal(a.best_x, b.best_x)
+    np.testing.assert_array_equal(a.curve["best"], b.curve["best"])
+    assert not np.array_equal(a.best_x, c.best_x)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_convergence_smoke_and_bounds(case: str) -> None:
+    algorithm, fields = CASES[case]
+    problem = Recording(Sphere(dim=10, shift=4.5))    # optimum near the upper bound 5.12
+    result = run(algorithm, algorithm.Params(population_size=40, **fields), problem,
+                 Budget(60), np.random.default_rng(4))
+    best = result.curve["best"].to_numpy()
+    assert (np.diff(best) <= 0).all()                   # best-so-far never worsens
+    assert best[-1] < 0.02 * best[0]
+    assert problem.outside <= 0.0                       # every candidate inside the box
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_infeasible_start_recovers_without_nan(case: str) -> None:
+    algorithm, fields = CASES[case]
+    problem = Recording(Sphere(dim=5), inf_rows=100)    # all-inf first population and more
+    with np.errstate(all="raise"):
+        rng, counter = np.random.default_rng(8), Counter()
+        params = algorithm.Params(population_size=20, **fields)
+        state = start(algorithm, params, problem, rng, counter)
+        assert algorithm.best(state)[1] == np.inf
+        for _ in range(40):
+            state = iterate(algorithm, params, state, problem, rng, counter)
+    x, f = algorithm.best(state)
+    assert np.isfinite(f) and f < 10.0 and np.isfinite(x).all()
+    assert not np.isnan(state.X).any()
