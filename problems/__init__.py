@@ -9,10 +9,14 @@ from collections.abc import Callable
 
 from problems.base import Problem
 from problems.benchmarks import Rastrigin, Sphere
+from problems.facade import make_player_problem
+from problems.terrain import make_problem as make_terrain_problem
 
 PROBLEMS: dict[str, Callable[..., Problem]] = {
     "sphere": Sphere,
     "rastrigin": Rastrigin,
+    "facade": make_player_problem,
+    "terrain": make_terrain_problem,
 }
 
 

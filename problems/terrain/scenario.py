@@ -62,7 +62,8 @@ class Scenario:
         """Build from a problem config's fields (extra fields such as ``cost`` are ignored)."""
         missing = [key for key in REQUIRED if fields.get(key) is None]
         if missing:
-            raise ValueError(f"{source}: missing field(s) {missing}; a scenario needs {list(REQUIRED)}")
+            raise ValueError(f"{source}: missing field(s) {missing}; a scenario needs "
+                             f"{list(REQUIRED)}")
         z_bounds = fields.get("z_bounds")
         return cls(name=str(fields["name"]), dem=fields["dem"], start=fields["start"],
                    end=fields["end"], threats=fields["threats"],
@@ -121,7 +122,7 @@ def configs_dir() -> Path:
 
 
 def scenario_file(name_or_path: str | os.PathLike) -> Path:
-    """``"1"``..``"4"``, ``"s1"``..``"e4"`` (any case) -> configs/problem/<name>.yaml; else a path."""
+    """``"1"``-``"4"``, ``"s1"``-``"e4"`` (any case) -> configs/problem/<name>.yaml; else a path."""
     text = str(name_or_path).strip()
     key = text.lower()
     if key in ("1", "2", "3", "4"):

@@ -1,0 +1,288 @@
+"""The fused numba kernel of the single-UAV cost: both variants, one pass per path.
+
+Same numbers as the numpy reference (``problems.terrain.cost``; tested to 1e-9 relative, +inf
+exactly), computed in float64 in one loop over the (N, K+2) path arrays with the DEM lookup
+fused in. Single-threaded on purpose (no ``prange``): runs are parallelised across processes.
+
+Three exact shortcuts keep it fast:
+
+- a threshold test (45 degrees by default) needs no arctangent when the angle is clearly below it:
+  atan2(c, d) < T when d > 0 and c < d tan(T) (with a 1e-9 relative margin, so a borderline
+  case always takes the exact path the reference takes);
+- a threat whose centre is farther than the danger distance from a segment's bounding box
+  (again with a margin) adds nothing, and needs no point-to-segment distance;
+- ``full=False`` (``evaluate``) stops a path at its first infinite term of non-zero weight,
+  since its cost is +inf whatever follows; ``full=True`` (``terms``) computes every term.
+
+The output ``out`` is (N, 5): cost, then the variant's four terms in order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from problems.terrain.cost import PaperCostParams, SpsoCostParams
+
+INF = np.inf
+RAD2DEG = 180.0 / math.pi
+MARGIN = 1.0 - 1.0e-9  # relative safety margin of the no-arctangent threshold test
+SLACK, TINY = 1.0 + 1.0e-9, 1.0e-9  # safety margin of the bounding-box threat test
+
+
+@njit(cache=True)
+def _ground(H: np.ndarray, x: float, y: float) -> tuple[float, bool]:
+    """H[round(y)-1, round(x)-1] with MATLAB rounding; (0, False) off the map or for NaN."""
+    nrows, ncols = H.shape
+    if not (x >= 0.5 and x < ncols + 0.5 and y >= 0.5 and y < nrows + 0.5):
+        return 0.0, False
+    col = int(x)  # x > 0: truncation is floor
+    if x - col >= 0.5:
+        col += 1
+    row = int(y)
+    if y - row >= 0.5:
+        row += 1
+    return H[row - 1, col - 1], True
+
+
+@njit(cache=True)
+def _distance(cx: float, cy: float, ax: float, ay: float, bx: float, by: float,
+              d_ab: float) -> float:
+    """xy distance from (cx, cy) to segment a-b (DistP2S.m's formula); d_ab = |a - b|."""
+    if d_ab == 0.0:
+        return math.sqrt((ax - cx) ** 2 + (ay - cy) ** 2)
+    if ((ax - bx) * (cx - bx) + (ay - by) * (cy - by)) * \
+            ((bx - ax) * (cx - ax) + (by - ay) * (cy - ay)) >= 0.0:
+        return abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / d_ab
+    return min(math.sqrt((ax - cx) ** 2 + (ay - cy) ** 2),
+               math.sqrt((bx - cx) ** 2 + (by - cy) ** 2))
+
+
+@njit(cache=True)
+def _clear(cx: float, cy: float, ax: float, ay: float, bx: float, by: float,
+           reach: float) -> bool:
+    """True if (cx, cy) is farther than ``reach`` from segment a-b along x or along y alone."""
+    return (cx < min(ax, bx) - reach or cx > max(ax, bx) + reach
+            or cy < min(ay, by) - reach or cy > max(ay, by) + reach)
+
+
+@njit(cache=True)
+def _tan_below(limit_deg: float) -> float:
+    """tan(limit) less a margin, for the no-arctangent test; -1 (never) outside (0, 90)."""
+    if 0.0 < limit_deg < 90.0:
+        return math.tan(limit_deg / RAD2DEG) * MARGIN
+    return -1.0
+
+
+@njit(cache=True)
+def _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out) -> bool:
+    """Fill the per-path scratch arrays; return False if a point is off the map."""
+    n_pts = x.shape[1]
+    n_seg = n_pts - 1
+    on_map = True
+    # absolute altitude a = z + ground(x, y) (spec "Coordinates")
+    for p in range(n_pts):
+        g, ok = _ground(H, x[n, p], y[n, p])
+        on_map = on_map and ok
+        a[p] = z[n, p] + g
+    # segment vectors, their xy norms, nearest non-zero projection before each (MyCost.m)
+    last = 0
+    for k in range(n_seg):
+        dx[k] = x[n, k + 1] - x[n, k]
+        dy[k] = y[n, k + 1] - y[n, k]
+        da[k] = a[k + 1] - a[k]
+        nxy[k] = math.sqrt(dx[k] * dx[k] + dy[k] * dy[k])
+        if dx[k] != 0.0 or dy[k] != 0.0:
+            last = k
+        k_in[k] = last
+    # ... and after each (the last segment if none)
+    nxt = n_seg - 1
+    for k in range(n_seg - 1, -1, -1):
+        if dx[k] != 0.0 or dy[k] != 0.0:
+            nxt = k
+        k_out[k] = nxt
+    return on_map
+
+
+@njit(cache=True)
+def _length(dx, dy, da) -> float:
+    """J1 = F_tr (eq. 25): the 3-D length."""
+    total = 0.0
+    for k in range(dx.shape[0]):
+        total += math.sqrt(dx[k] * dx[k] + dy[k] * dy[k] + da[k] * da[k])
+    return total
+
+
+@njit(cache=True)
+def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
+                drone_size, danger_dist, turning_max, climb_max, full, out):
+    """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4."""
+    n_paths, n_pts = x.shape
+    n_seg = n_pts - 1
+    n_thr = threats.shape[0]
+    mid = 0.5 * (zmin + zmax)
+    tan_turn, tan_climb = _tan_below(turning_max), _tan_below(climb_max)
+    stop_j2 = w_threat != 0.0 and not full  # an infinite J2 settles the cost
+    a = np.empty(n_pts)
+    dx, dy, da, nxy = np.empty(n_seg), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg)
+    k_in, k_out = np.empty(n_seg, np.int64), np.empty(n_seg, np.int64)
+    for n in range(n_paths):
+        j1 = j2 = j3 = j4 = 0.0
+        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
+        # J3, altitude over the waypoints: inf below ground (or off the map), else |z - mid|
+        for p in range(1, n_pts - 1):
+            if z[n, p] < 0.0:
+                j3 = INF
+            else:
+                j3 += abs(z[n, p] - mid)
+        if not on_map:
+            j3 = INF
+        if j3 == INF and w_altitude != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # J2, threats: 0 beyond R + s + d, inf inside R + s, else (R + s + d) - D
+        for t in range(n_thr):
+            near = threats[t, 2] + drone_size
+            far = near + danger_dist
+            cx, cy, reach = threats[t, 0], threats[t, 1], far * SLACK + TINY
+            for k in range(n_seg):
+                if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], reach):
+                    continue  # surely D > R + s + d: adds 0
+                dist = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k])
+                if dist > far:
+                    continue
+                if dist < near:
+                    j2 = INF
+                    if stop_j2:
+                        break
+                else:
+                    j2 += far - dist
+            if j2 == INF and stop_j2:
+                break
+        if j2 == INF and stop_j2:
+            out[n, 0] = INF
+            continue
+        # J1, length
+        j1 = _length(dx, dy, da)
+        # J4, smoothness in degrees at the interior points 1..K
+        for i in range(1, n_pts - 1):
+            ki, ko = k_in[i - 1], k_out[i]
+            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            cross = abs(ux * vy - uy * vx)
+            dot = ux * vx + uy * vy
+            if not (dot > 0.0 and cross < dot * tan_turn):  # else surely below the threshold
+                turning = math.atan2(cross, dot) * RAD2DEG
+                if turning > turning_max:
+                    j4 += turning
+            nu, nv, a_in, a_out = nxy[ki], nxy[ko], da[i - 1], da[i]
+            cross = abs(nu * a_out - a_in * nv)  # angle between (|u|, da_in) and (|v|, da_out)
+            dot = nu * nv + a_in * a_out
+            if not (dot > 0.0 and cross < dot * tan_climb):
+                climb = abs(math.atan2(a_out, nv) * RAD2DEG - math.atan2(a_in, nu) * RAD2DEG)
+                if climb > climb_max:
+                    j4 += climb
+        out[n, 1], out[n, 2], out[n, 3], out[n, 4] = j1, j2, j3, j4
+        # cost = b1 J1 + b2 J2 + b3 J3 + b4 J4 (a zero weight drops its term)
+        cost = 0.0
+        if w_length != 0.0:
+            cost += w_length * j1
+        if w_threat != 0.0:
+            cost += w_threat * j2
+        if w_altitude != 0.0:
+            cost += w_altitude * j3
+        if w_smooth != 0.0:
+            cost += w_smooth * j4
+        out[n, 0] = cost
+
+
+@njit(cache=True)
+def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
+                 drone_radius, beta_turn, beta_climb, full, out):
+    """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm."""
+    n_paths, n_pts = x.shape
+    n_seg = n_pts - 1
+    n_thr = threats.shape[0]
+    mid = 0.5 * (zmin + zmax)
+    a = np.empty(n_pts)
+    dx, dy, da, nxy = np.empty(n_seg), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg)
+    k_in, k_out = np.empty(n_seg, np.int64), np.empty(n_seg, np.int64)
+    for n in range(n_paths):
+        f_sa = f_tr = f_ac = f_sm = 0.0
+        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
+        # F_ac, eqs. (26)-(27): |h - h_bar| in [h_min, h_max], else inf
+        for p in range(1, n_pts - 1):
+            h = z[n, p]
+            if h >= zmin and h <= zmax:
+                f_ac += abs(h - mid)
+            else:
+                f_ac = INF
+        if not on_map:
+            f_ac = INF
+        if f_ac == INF and w_altitude != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # F_sa, eqs. (23)-(24): inf if a segment comes within r_u + r_tau of a threat axis
+        for t in range(n_thr):
+            cx, cy, reach = threats[t, 0], threats[t, 1], threats[t, 2] + drone_radius
+            for k in range(n_seg):
+                if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1],
+                          reach * SLACK + TINY):
+                    continue  # surely D > r_u + r_tau
+                if _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k]) <= reach:
+                    f_sa = INF
+                    break
+            if f_sa == INF:
+                break
+        if f_sa == INF and w_safety != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # F_tr, eq. (25)
+        f_tr = _length(dx, dy, da)
+        # F_sm, eq. (28): beta1 sum turning + beta2 sum |climb change|, in radians
+        turn_sum = climb_sum = 0.0
+        for i in range(1, n_pts - 1):
+            ki, ko = k_in[i - 1], k_out[i]
+            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            turn_sum += math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
+            climb_sum += abs(math.atan2(da[i], nxy[ko]) - math.atan2(da[i - 1], nxy[ki]))
+        f_sm = beta_turn * turn_sum + beta_climb * climb_sum
+        out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
+        # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
+        cost = 0.0
+        if w_safety != 0.0:
+            cost += w_safety * f_sa
+        if w_travel != 0.0:
+            cost += w_travel * f_tr
+        if w_altitude != 0.0:
+            cost += w_altitude * f_ac
+        if w_smooth != 0.0:
+            cost += w_smooth * f_sm
+        out[n, 0] = cost
+
+
+def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np.ndarray,
+                threats: np.ndarray, z_bounds: tuple[float, float],
+                params: SpsoCostParams | PaperCostParams, full: bool = True) -> np.ndarray:
+    """(N, 5) cost and terms of N paths (x, y, z: (N, K+2); z above ground) in one pass.
+
+    With ``full=False`` only column 0 is meaningful for infeasible rows (their cost is +inf).
+    """
+    x, y, z = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, z))
+    H = np.ascontiguousarray(H, dtype=np.float64)
+    threats = np.ascontiguousarray(threats, dtype=np.float64).reshape(-1, 3)
+    out = np.zeros((x.shape[0], 5))
+    zmin, zmax = float(z_bounds[0]), float(z_bounds[1])
+    if variant == "spso":
+        p = params
+        spso_kernel(x, y, z, H, threats, zmin, zmax, p.w_length, p.w_threat, p.w_altitude,
+                    p.w_smooth, p.drone_size, p.danger_factor * p.drone_size, p.turning_max,
+                    p.climb_max, full, out)
+    elif variant == "paper":
+        p = params
+        paper_kernel(x, y, z, H, threats, zmin, zmax, p.w_safety, p.w_travel, p.w_altitude,
+                     p.w_smooth, p.drone_radius, p.beta_turn, p.beta_climb, full, out)
+    else:
+        raise ValueError(f"cost: unknown variant {variant!r}; expected 'spso' or 'paper'")
+    return out

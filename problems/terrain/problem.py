@@ -1,0 +1,158 @@
+"""The single-UAV terrain problem: one scenario, one cost variant, one encoding.
+
+``TerrainProblem`` implements ``problems.base.Problem``: the encoding turns each search vector
+into K waypoints, start and end are added, and the cost (fused numba kernel, or the numpy
+reference with ``backend="numpy"``) prices the whole swarm at once.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from problems.base import as_swarm
+from problems.terrain.cost import COSTS
+from problems.terrain.dem import ground, resolve_dem
+from problems.terrain.encoding import ENCODINGS, make_encoding
+from problems.terrain.scenario import Scenario, unresolved_to_none
+
+BACKENDS = ("numba", "numpy")
+
+
+class TerrainProblem:
+    """Minimise a path's cost over a DEM (spec terrain.md); see ``make_problem`` for configs."""
+
+    def __init__(self, scenario: Scenario, dem: np.ndarray, cost: str = "spso",
+                 encoding: str = "cartesian", backend: str = "numba", waypoints: int = 10,
+                 cost_params: Any = None) -> None:
+        where = scenario.source or f"problem {scenario.name!r}"
+        if cost not in COSTS:
+            raise ValueError(f"{where}: field 'cost' must be one of {list(COSTS)}, got {cost!r}")
+        if encoding not in ENCODINGS:
+            raise ValueError(f"{where}: field 'encoding' must be one of {list(ENCODINGS)}, "
+                             f"got {encoding!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"{where}: field 'backend' must be one of {list(BACKENDS)}, "
+                             f"got {backend!r}")
+        if isinstance(waypoints, bool) or not isinstance(waypoints, int | np.integer) \
+                or waypoints < 1:
+            raise ValueError(f"{where}: field 'waypoints' must be an integer >= 1, "
+                             f"got {waypoints!r}")
+        params_type, reference, term_names = COSTS[cost]
+        self.cost_params = params_type() if cost_params is None else cost_params
+        if not isinstance(self.cost_params, params_type):
+            raise ValueError(f"{where}: cost_params must be a {params_type.__name__} for cost "
+                             f"{cost!r}, got {type(self.cost_params).__name__}")
+        dem = np.asarray(dem, dtype=np.float64)
+        if dem.ndim != 2:
+            raise ValueError(f"{where}: the DEM must be 2-D, got shape {dem.shape}")
+        scenario.check_on_map(dem.shape)
+        self.name = scenario.name
+        self.scenario = scenario
+        self.dem = dem
+        self.cost = cost
+        self.backend = backend
+        self.waypoints = int(waypoints)
+        self.term_names = term_names
+        self.encoding = make_encoding(encoding, scenario.start, scenario.end, dem.shape,
+                                      scenario.z_bounds, self.waypoints)
+        self._reference = reference
+        if backend == "numba":  # imported here: numba loads only when the kernel is used
+            from problems.terrain.kernel import fused_terms
+
+            self._fused = fused_terms
+
+    def __repr__(self) -> str:
+        return (f"TerrainProblem(name={self.name!r}, dem={self.scenario.dem!r}, "
+                f"cost={self.cost!r}, encoding={self.encoding.name!r}, backend={self.backend!r})")
+
+    # ---- the Problem protocol ---------------------------------------------------------------
+
+    @property
+    def dim(self) -> int:
+        return self.encoding.dim
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.encoding.bounds
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        """(N,) float64 costs; +inf for an infeasible path."""
+        x, y, z = self.paths(X)
+        if self.backend == "numba":
+            return self._fused(self.cost, x, y, z, self.dem, self.scenario.threats,
+                               self.scenario.z_bounds, self.cost_params, full=False)[:, 0]
+        return self._reference(x, y, z, self.dem, self.scenario.threats, self.scenario.z_bounds,
+                               self.cost_params)["cost"]
+
+    def terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Every term of the cost variant (J1..J4 or F_sa..F_sm) and "cost", each (N,)."""
+        x, y, z = self.paths(X)
+        if self.backend == "numba":
+            out = self._fused(self.cost, x, y, z, self.dem, self.scenario.threats,
+                              self.scenario.z_bounds, self.cost_params, full=True)
+            return {"cost": out[:, 0],
+                    **{name: out[:, i + 1] for i, name in enumerate(self.term_names)}}
+        t = self._reference(x, y, z, self.dem, self.scenario.threats, self.scenario.z_bounds,
+                            self.cost_params)
+        return {"cost": t["cost"], **{name: t[name] for name in self.term_names}}
+
+    def decode(self, x: np.ndarray) -> np.ndarray:
+        """(K+2, 3): start, the K waypoints, end; z above ground."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.dim,):
+            raise ValueError(f"problem {self.name!r}: decode expects one vector of shape "
+                             f"({self.dim},), got {x.shape}")
+        waypoints = self.encoding.decode_swarm(x[None, :])[0]
+        return np.vstack([self.scenario.start, waypoints, self.scenario.end])
+
+    # ---- helpers for costs, plots and exports -------------------------------------------------
+
+    def paths(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, y, z (z above ground), each (N, K+2), of the swarm's whole paths."""
+        X = as_swarm(X, self.dim, f"problem {self.name!r}")
+        if not np.isfinite(X).all():
+            raise ValueError(f"problem {self.name!r}: X holds non-finite values (NaN or inf)")
+        W = self.encoding.decode_swarm(X)
+        n, k = W.shape[0], self.waypoints
+        out = []
+        for axis in range(3):
+            v = np.empty((n, k + 2))
+            v[:, 0] = self.scenario.start[axis]
+            v[:, 1:-1] = W[:, :, axis]
+            v[:, -1] = self.scenario.end[axis]
+            out.append(v)
+        return out[0], out[1], out[2]
+
+    def absolute(self, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) with z above ground -> the same with z above sea level (for plots)."""
+        P = np.array(points, dtype=np.float64)
+        if P.shape[-1] != 3:
+            raise ValueError(f"problem {self.name!r}: absolute expects points (..., 3), "
+                             f"got {P.shape}")
+        g, _ = ground(self.dem, P[..., 0], P[..., 1])
+        P[..., 2] += g
+        return P
+
+
+FIELDS = ("kind", "name", "dem", "start", "end", "threats", "z_bounds", "cost", "encoding",
+          "data_dir", "backend", "waypoints")
+
+
+def make_problem(*, kind: str = "terrain", name: str | None = None, dem: str | None = None,
+                 start: Any = None, end: Any = None, threats: Any = None,
+                 z_bounds: Any = (100.0, 200.0), cost: str = "spso",
+                 encoding: str = "cartesian", data_dir: str | os.PathLike | None = None,
+                 backend: str = "numba", waypoints: int = 10, **unknown: Any) -> TerrainProblem:
+    """Build a TerrainProblem from a ``configs/problem/*.yaml``'s fields (``kind`` is ignored)."""
+    where = f"problem {name!r}" if name is not None else "problem"
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {sorted(unknown)}; allowed: {list(FIELDS)}")
+    fields = {"name": name, "dem": dem, "start": start, "end": end, "threats": threats,
+              "z_bounds": z_bounds}
+    scenario = Scenario.from_fields(fields, source=where)
+    H = resolve_dem(scenario.dem, unresolved_to_none(data_dir))
+    return TerrainProblem(scenario, H, cost=cost, encoding=encoding, backend=backend,
+                          waypoints=waypoints)
