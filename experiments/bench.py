@@ -143,7 +143,10 @@ def peers(problem, budget: Budget, ours: tuple[float, float]) -> None:
         options = {"c1": 1.5, "c2": 1.5, "w": 0.4}
         optimizer = pyswarms.single.GlobalBestPSO(n_particles=500, dimensions=problem.dim,
                                                   options=options, bounds=(lower, upper))
-        (cost, _), peer_wall = timed(lambda: optimizer.optimize(problem.evaluate,
+        def finite(X):  # pyswarms loses its best position when every cost is inf
+            return np.minimum(problem.evaluate(X), 1e15)
+
+        (cost, _), peer_wall = timed(lambda: optimizer.optimize(finite,
                                                                 iters=budget.iterations,
                                                                 verbose=False))
         print(f"  {'pyswarms GlobalBestPSO (swarm at once)':44s} {peer_wall:9.3f} "
@@ -222,8 +225,9 @@ def scaling(problem) -> None:
     ):
         rows = [(value, evals_per_second(build_problem({**base, **extra}), 500))
                 for value, extra in variants]
-        print(f"  {label:12s} " + "  ".join(
-            f"{value}: {1e6 / rate:6.2f} us/path (x{rows[0][1] / rate:4.1f})" for value, rate in rows))
+        cells = [f"{value}: {1e6 / rate:6.2f} us/path (x{rows[0][1] / rate:4.1f})"
+                 for value, rate in rows]
+        print(f"  {label:12s} " + "  ".join(cells))
     rows = [(n, evals_per_second(problem, n)) for n in (50, 500, 5000)]
     print("  swarm size   " + "  ".join(f"{n}: {rate:10.0f} paths/s" for n, rate in rows) + "\n")
 

@@ -163,9 +163,21 @@ def build_report(dirs: Sequence[str | Path], out: str | Path = "results/report",
                  f".</p>")
         if is_sensitivity(chosen):
             _sensitivity_section(page, experiment, chosen, folder, value, scale)
-        else:
-            _comparison_section(page, experiment, chosen, chosen_curves, folder, value,
-                                reference, alpha, scale, aggregate, data_dir, views or {})
+            continue
+        # a comparison experiment: one section per variant (e.g. an encoding ablation)
+        variants = (chosen["variant"].astype(str) if "variant" in chosen.columns
+                    else pd.Series("default", index=chosen.index))
+        for variant in sorted(variants.unique()):
+            name = experiment if variants.nunique() == 1 else f"{experiment} [{variant}]"
+            if name != experiment:
+                page.heading(2, f"Experiment {name}")
+            keep = variants == variant
+            kept_curves = chosen_curves
+            if chosen_curves is not None and "variant" in chosen_curves.columns:
+                kept_curves = chosen_curves[chosen_curves["variant"].astype(str) == variant]
+            _comparison_section(page, name, chosen[keep], kept_curves,
+                                out / _slug(name), value, reference, alpha, scale, aggregate,
+                                data_dir, views or {})
     index = out / "index.html"
     index.write_text(page.html("uavbench report"), encoding="utf-8")
     return index

@@ -3,7 +3,7 @@
 # equal-iteration protocol gives TPCSO about half of it (38,000). Runs stop at the end of
 # the iteration that reaches the budget. Schedules that need the horizon get it per algorithm.
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: equal_fe
 budget:
@@ -19,8 +19,6 @@ sweep:
     acvdepso: [algorithm.params.iterations=151]  # about 75,500 / 501
 
 hydra:
-  launcher:
-    n_jobs: 2
   sweeper:
     params:
       algorithm: de,ga,pso,spso,llso,tpcso,acvdepso,fwlpso

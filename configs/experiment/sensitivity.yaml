@@ -1,7 +1,7 @@
 # @package _global_
 # FWL-PSO's parameter sensitivity: one field varied at a time around Table 1's values.
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: sensitivity
 budget:

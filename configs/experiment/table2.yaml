@@ -4,7 +4,7 @@
 #   python -m experiments.sweep experiment=table2          # this machine, one pool of runs
 #   python -m experiments.run -m experiment=table2         # Hydra multirun, one job per cell
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: local
 
 experiment_name: table2
 budget:
@@ -17,8 +17,6 @@ sweep:
   variants: {default: []}
 
 hydra:
-  launcher:
-    n_jobs: 2
   sweeper:
     params:
       algorithm: de,ga,pso,spso,llso,tpcso,acvdepso,fwlpso

@@ -61,28 +61,26 @@ def single_cost(scene: FacadeScene, terms: dict[str, np.ndarray]) -> np.ndarray:
 
 def segment_hits(scene: FacadeScene, P: np.ndarray) -> np.ndarray:
     """(N, S, T) booleans: segment s of path n collides with cylinder t (eq. 24, finite height)."""
-    A, B = P[:, :-1, None, :], P[:, 1:, None, :]               # (N, S, 1, 3)
-    obs = scene.obstacle_array                                 # (T, 4)
-    centre, reach, top = obs[:, :2], obs[:, 2] + scene.uav_radius, obs[:, 3]
-    d = (B - A)[..., :2]                                       # xy direction (N, S, 1, 2)
-    r = A[..., :2] - centre                                    # (N, S, T, 2)
-    # |r + t d|^2 < reach^2  <=>  a t^2 + b t + c < 0
-    a = np.sum(d * d, axis=-1)                                 # (N, S, 1)
-    b = 2.0 * np.sum(r * d, axis=-1)                           # (N, S, T)
-    c = np.sum(r * r, axis=-1) - reach**2
+    obs = scene.obstacle_array                                 # (T, 4): x, y, radius, height
+    reach2 = (obs[:, 2] + scene.uav_radius) ** 2
+    ax, ay, az = (P[:, :-1, c, None] for c in range(3))        # segment starts (N, S, 1)
+    dx, dy, dz = (np.diff(P[:, :, c], axis=1)[..., None] for c in range(3))
+    rx, ry = ax - obs[:, 0], ay - obs[:, 1]                    # (N, S, T)
+    # xy-distance below r_u + radius:  |r + t d|^2 < reach^2  <=>  a t^2 + b t + c < 0
+    a = dx * dx + dy * dy                                      # (N, S, 1)
+    b = 2.0 * (rx * dx + ry * dy)
+    c = rx * rx + ry * ry - reach2
     disc = b * b - 4.0 * a * c
     moving = a > 0.0
     root = np.sqrt(np.maximum(disc, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = np.where(moving, (-b - root) / (2.0 * a), 0.0)
-        t2 = np.where(moving, (-b + root) / (2.0 * a), 1.0)
-    inside = np.where(moving, disc > 0.0, c < 0.0)             # the open interval exists
+    safe_a = np.where(moving, 2.0 * a, 1.0)
+    t1 = np.where(moving, (-b - root) / safe_a, 0.0)           # a = 0: every t or none
+    t2 = np.where(moving, (-b + root) / safe_a, 1.0)
     lo, hi = np.maximum(t1, 0.0), np.minimum(t2, 1.0)
-    inside &= lo < hi                                          # ... and meets [0, 1]
-    # lowest z over the interval (z is linear in t): below the top means a collision
-    za, dz = A[..., 2], (B - A)[..., 2]
-    lowest = np.minimum(za + lo * dz, za + hi * dz)
-    return inside & (lowest < top)
+    inside = np.where(moving, disc > 0.0, c < 0.0) & (lo < hi)  # the open interval meets [0, 1]
+    # lowest z over that interval (z is linear in t) below the top: a collision
+    lowest = az + np.minimum(lo * dz, hi * dz)
+    return inside & (lowest < obs[:, 3])
 
 
 def altitude_cost(scene: FacadeScene, z: np.ndarray) -> np.ndarray:
@@ -94,23 +92,20 @@ def altitude_cost(scene: FacadeScene, z: np.ndarray) -> np.ndarray:
 
 def smoothness_cost(scene: FacadeScene, seg: np.ndarray) -> np.ndarray:
     """F_sm = beta1 sum turning + beta2 sum |climb change|, eq. 28, radians; ``seg`` (N, S, 3)."""
-    n, s, _ = seg.shape
-    proj = seg[..., :2]
-    length = np.linalg.norm(proj, axis=2)                      # (N, S)
-    index = np.broadcast_to(np.arange(s), (n, s))
+    sx, sy, dz = seg[..., 0], seg[..., 1], seg[..., 2]
+    length = np.hypot(sx, sy)                                  # |xy-projection|, (N, S)
     nonzero = length > 0.0
-    # nearest non-zero projection at or before / at or after each segment
-    before = np.maximum.accumulate(np.where(nonzero, index, -1), axis=1)
-    after = np.minimum.accumulate(np.where(nonzero, index, s)[:, ::-1], axis=1)[:, ::-1]
-    j_in = np.where(before[:, :-1] >= 0, before[:, :-1], index[:, :-1])   # into waypoint k
-    j_out = np.where(after[:, 1:] < s, after[:, 1:], index[:, 1:])        # out of waypoint k
-    u = np.take_along_axis(proj, j_in[..., None], axis=1)
-    v = np.take_along_axis(proj, j_out[..., None], axis=1)
-    cross = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-    turning = np.arctan2(np.abs(cross), np.sum(u * v, axis=2))            # phi(k)
-    dz = seg[..., 2]
-    climb_in = np.arctan2(dz[:, :-1], np.take_along_axis(length, j_in, axis=1))
-    climb_out = np.arctan2(dz[:, 1:], np.take_along_axis(length, j_out, axis=1))
+    if nonzero.all():  # the usual case: no projection needs borrowing
+        ux, uy, lu = sx[:, :-1], sy[:, :-1], length[:, :-1]
+        vx, vy, lv = sx[:, 1:], sy[:, 1:], length[:, 1:]
+    else:
+        j_in, j_out = _borrowed_segments(nonzero)
+        ux, uy, lu = (np.take_along_axis(a, j_in, axis=1) for a in (sx, sy, length))
+        vx, vy, lv = (np.take_along_axis(a, j_out, axis=1) for a in (sx, sy, length))
+    # turning angle phi(k) between the projections into and out of waypoint k
+    turning = np.arctan2(np.abs(ux * vy - uy * vx), ux * vx + uy * vy)
+    # climb angles of the segments into and out of waypoint k
+    climb_in, climb_out = np.arctan2(dz[:, :-1], lu), np.arctan2(dz[:, 1:], lv)
     return (scene.turning_weight * turning.sum(axis=1)
             + scene.climb_weight * np.abs(climb_out - climb_in).sum(axis=1))
 
@@ -158,11 +153,10 @@ def cooperative_terms(scene: FacadeScene, W: np.ndarray) -> dict[str, np.ndarray
 
 def collision_count(scene: FacadeScene, W: np.ndarray) -> np.ndarray:
     """G_col, eq. 33: pairs of UAVs closer than d_safe at the same waypoint index, (N,)."""
-    gap = W[:, :, None, :, :] - W[:, None, :, :, :]            # (N, M, M, K, 3)
-    close = np.sum(gap * gap, axis=-1) < scene.safe_distance**2
-    m = W.shape[1]
-    upper = np.triu(np.ones((m, m), dtype=bool), k=1)          # m < m'
-    return (close & upper[None, :, :, None]).sum(axis=(1, 2, 3)).astype(np.float64)
+    i, j = np.triu_indices(W.shape[1], k=1)                   # every pair m < m'
+    gap = W[:, i] - W[:, j]                                    # (N, pairs, K, 3)
+    close = np.einsum("npkc,npkc->npk", gap, gap) < scene.safe_distance**2
+    return close.sum(axis=(1, 2)).astype(np.float64)
 
 
 def cooperative_cost(scene: FacadeScene, terms: dict[str, np.ndarray]) -> np.ndarray:
@@ -189,6 +183,18 @@ def total_cost(scene: FacadeScene, terms: dict[str, np.ndarray]) -> np.ndarray:
     """J_m = J_s + beta J_c, eq. 21."""
     return single_cost(scene, terms) + _weighted(scene.cooperative_weight,
                                                  cooperative_cost(scene, terms))
+
+
+def _borrowed_segments(nonzero: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segments whose projections enter / leave each waypoint: the nearest non-zero one at or
+    before the incoming segment, at or after the outgoing one (else the segment itself)."""
+    n, s = nonzero.shape
+    index = np.broadcast_to(np.arange(s), (n, s))
+    before = np.maximum.accumulate(np.where(nonzero, index, -1), axis=1)
+    after = np.minimum.accumulate(np.where(nonzero, index, s)[:, ::-1], axis=1)[:, ::-1]
+    j_in = np.where(before[:, :-1] >= 0, before[:, :-1], index[:, :-1])   # into waypoint k
+    j_out = np.where(after[:, 1:] < s, after[:, 1:], index[:, 1:])        # out of waypoint k
+    return j_in, j_out
 
 
 def _weighted(weight: float, value: np.ndarray) -> np.ndarray:

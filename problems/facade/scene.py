@@ -149,8 +149,10 @@ class FacadeScene:
 
     @classmethod
     def from_config(cls, config: Mapping) -> FacadeScene:
-        """Build from config fields (configs/problem/facade.yaml); ``kind`` must be facade."""
+        """Build from config fields (configs/problem/facade.yaml); ``kind`` must be facade,
+        ``name`` is ignored."""
         config = dict(config)
+        config.pop("name", None)  # a config's display name, not a scene field
         kind = config.pop("kind", "facade")
         if kind != "facade":
             raise ValueError(f"problem.kind: expected 'facade', got {kind!r}")

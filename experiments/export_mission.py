@@ -1,0 +1,241 @@
+"""Export planned façade paths as Mission Planner / QGroundControl waypoint files (§5).
+
+``python -m experiments.export_mission RESULT_DIR --out DIR [--origin LAT,LON[,ALT]]
+[--bearing DEG] [--speed 1.0] [--altitude-offset 0] [--takeoff]`` writes ``uav<m>.waypoints``
+for every UAV of RESULT_DIR/paths.csv, in the plain-text ``QGC WPL 110`` format: the line
+"QGC WPL 110", then one tab-separated item per line (index, current, frame, command,
+param1..param4, lat, lon, alt, autocontinue):
+
+- item 0: home at the origin (frame 0 = MAV_FRAME_GLOBAL, command 16, alt = origin altitude);
+- [``--takeoff`` only: MAV_CMD_NAV_TAKEOFF (22) to the start's altitude, for a mission started
+  on the ground in AUTO;]
+- MAV_CMD_DO_CHANGE_SPEED (178): param1 = 1 (ground speed), param2 = speed in m/s,
+  param3 = -1 (throttle unchanged);
+- MAV_CMD_NAV_WAYPOINT (16) for every point of the path, start and target included, in
+  frame 3 = MAV_FRAME_GLOBAL_RELATIVE_ALT (alt above home = z + altitude offset).
+
+Local frame to geodetic (documented choice; right-handed, z up). ``--bearing b`` is the
+direction of the façade frame's +y axis (along the façade) in degrees clockwise from north.
+In (east, north) the unit vectors are  y-axis = (sin b, cos b),  x-axis = (cos b, -sin b):
+with b = 0, y points north and x (away from the façade) points east. Then
+``pymap3d.enu2geodetic`` around the origin (default the paper's -33.87658617, 151.19252566,
+altitude 0; WGS84). ``geodetic_to_local`` inverts it (used by the tracking error).
+
+The vehicle's heading is not part of the file: for a camera that must face the façade
+(direction -x), set ArduCopter's WP_YAW_BEHAVIOR = 0 and point the vehicle before AUTO.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pymap3d
+
+from experiments.facade_run import planned_paths
+
+PAPER_ORIGIN = (-33.87658617, 151.19252566, 0.0)
+HEADER = "QGC WPL 110"
+MAV_CMD_NAV_WAYPOINT = 16
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_FRAME_GLOBAL = 0
+MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    index: int
+    current: int
+    frame: int
+    command: int
+    params: tuple[float, float, float, float]
+    lat: float
+    lon: float
+    alt: float
+    autocontinue: int = 1
+
+    def line(self) -> str:
+        values = [str(self.index), str(self.current), str(self.frame), str(self.command),
+                  *(f"{p:.6f}" for p in self.params), f"{self.lat:.10f}", f"{self.lon:.10f}",
+                  f"{self.alt:.6f}", str(self.autocontinue)]
+        return "\t".join(values)
+
+
+# ---- geodesy: façade frame <-> ENU <-> WGS84 ----------------------------------------------
+
+
+def parse_origin(text: str | Sequence[float]) -> tuple[float, float, float]:
+    """"LAT,LON" or "LAT,LON,ALT" (degrees, metres) -> (lat, lon, alt), validated."""
+    parts = text.split(",") if isinstance(text, str) else list(text)
+    expected = f"--origin: expected LAT,LON or LAT,LON,ALT numbers, got {text!r}"
+    try:
+        values = [float(p) for p in parts]
+    except (TypeError, ValueError):
+        raise ValueError(expected) from None
+    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
+        raise ValueError(expected)
+    lat, lon, alt = values[0], values[1], values[2] if len(values) == 3 else 0.0
+    if not -90.0 <= lat <= 90.0:
+        raise ValueError(f"--origin: latitude must be in [-90, 90] degrees, got {lat}")
+    if not -180.0 <= lon <= 180.0:
+        raise ValueError(f"--origin: longitude must be in [-180, 180] degrees, got {lon}")
+    return lat, lon, alt
+
+
+def check_bearing(bearing: float) -> float:
+    if not isinstance(bearing, int | float) or not math.isfinite(bearing):
+        raise ValueError(f"--bearing: expected a finite number of degrees, got {bearing!r}")
+    return float(bearing)
+
+
+def local_to_enu(points: np.ndarray, bearing: float) -> np.ndarray:
+    """(n, 3) façade-frame points -> (n, 3) east, north, up (rotation by the bearing)."""
+    b = math.radians(check_bearing(bearing))
+    x, y, z = np.asarray(points, dtype=np.float64).T
+    return np.stack([x * math.cos(b) + y * math.sin(b), -x * math.sin(b) + y * math.cos(b), z],
+                    axis=1)
+
+
+def enu_to_local(enu: np.ndarray, bearing: float) -> np.ndarray:
+    """Inverse of ``local_to_enu``."""
+    b = math.radians(check_bearing(bearing))
+    e, n, u = np.asarray(enu, dtype=np.float64).T
+    return np.stack([e * math.cos(b) - n * math.sin(b), e * math.sin(b) + n * math.cos(b), u],
+                    axis=1)
+
+
+def local_to_geodetic(points: np.ndarray, origin: Sequence[float], bearing: float,
+                      altitude_offset: float = 0.0) -> np.ndarray:
+    """(n, 3) façade-frame points -> (n, 3) latitude, longitude (degrees), altitude above the
+    origin (metres, = z + altitude_offset)."""
+    lat0, lon0, h0 = parse_origin(origin)
+    enu = local_to_enu(points, bearing)
+    up = enu[:, 2] + altitude_offset
+    lat, lon, _ = pymap3d.enu2geodetic(enu[:, 0], enu[:, 1], up, lat0, lon0, h0)
+    return np.stack([np.asarray(lat), np.asarray(lon), up], axis=1)
+
+
+def geodetic_to_local(lat: np.ndarray, lon: np.ndarray, alt: np.ndarray, origin: Sequence[float],
+                      bearing: float, altitude_offset: float = 0.0) -> np.ndarray:
+    """Latitude, longitude, altitude above the origin -> (n, 3) façade-frame points."""
+    lat0, lon0, h0 = parse_origin(origin)
+    e, n, u = pymap3d.geodetic2enu(np.asarray(lat, dtype=np.float64),
+                                   np.asarray(lon, dtype=np.float64),
+                                   h0 + np.asarray(alt, dtype=np.float64), lat0, lon0, h0)
+    enu = np.stack([np.atleast_1d(e), np.atleast_1d(n), np.atleast_1d(u) - altitude_offset],
+                   axis=1)
+    return enu_to_local(enu, bearing)
+
+
+# ---- mission files ------------------------------------------------------------------------
+
+
+def mission_items(path: np.ndarray, origin: Sequence[float] = PAPER_ORIGIN, bearing: float = 0.0,
+                  speed: float = 1.0, altitude_offset: float = 0.0,
+                  takeoff: bool = False) -> list[MissionItem]:
+    """Home, [takeoff,] change speed, then one waypoint per point of ``path`` (n, 3)."""
+    if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
+        raise ValueError(f"--speed: expected a ground speed > 0 m/s, got {speed!r}")
+    lat0, lon0, h0 = parse_origin(origin)
+    geo = local_to_geodetic(path, (lat0, lon0, h0), bearing, altitude_offset)
+    zero = (0.0, 0.0, 0.0, 0.0)
+    items = [MissionItem(0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, zero, lat0, lon0, h0)]
+    if takeoff:
+        items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                 MAV_CMD_NAV_TAKEOFF, zero, 0.0, 0.0, float(geo[0, 2])))
+    items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                             MAV_CMD_DO_CHANGE_SPEED, (1.0, float(speed), -1.0, 0.0),
+                             0.0, 0.0, 0.0))
+    for lat, lon, alt in geo:
+        items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                 MAV_CMD_NAV_WAYPOINT, zero, float(lat), float(lon), float(alt)))
+    return items
+
+
+def write_waypoints(path: pathlib.Path, items: Sequence[MissionItem]) -> None:
+    text = "\n".join([HEADER, *(item.line() for item in items)]) + "\n"
+    pathlib.Path(path).write_text(text, encoding="ascii")
+
+
+def read_waypoints(path: pathlib.Path) -> list[MissionItem]:
+    """Parse a ``QGC WPL 110`` file; a malformed one is refused naming the file and line."""
+    path = pathlib.Path(path)
+    lines = path.read_text(encoding="ascii").splitlines()
+    if not lines or lines[0].strip() != HEADER:
+        raise ValueError(f"{path}: not a waypoint file (first line must be {HEADER!r})")
+    items = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        fields = line.strip().split("\t")
+        if len(fields) != 12:
+            raise ValueError(f"{path}:{number}: expected 12 tab-separated fields, "
+                             f"got {len(fields)}")
+        try:
+            index, current, frame, command = (int(f) for f in fields[:4])
+            p1, p2, p3, p4, lat, lon, alt = (float(f) for f in fields[4:11])
+            autocontinue = int(fields[11])
+        except ValueError:
+            raise ValueError(f"{path}:{number}: a field is not a number: {line!r}") from None
+        if index != len(items):
+            raise ValueError(f"{path}:{number}: expected item index {len(items)}, got {index}")
+        items.append(MissionItem(index, current, frame, command, (p1, p2, p3, p4), lat, lon, alt,
+                                 autocontinue))
+    return items
+
+
+def waypoint_positions(items: Sequence[MissionItem]) -> np.ndarray:
+    """(n, 3) lat, lon, alt of the NAV_WAYPOINT items after home."""
+    return np.array([(i.lat, i.lon, i.alt) for i in items[1:]
+                     if i.command == MAV_CMD_NAV_WAYPOINT], dtype=np.float64).reshape(-1, 3)
+
+
+def export_result(result_dir: pathlib.Path, out: pathlib.Path,
+                  origin: Sequence[float] = PAPER_ORIGIN, bearing: float = 0.0,
+                  speed: float = 1.0, altitude_offset: float = 0.0,
+                  takeoff: bool = False) -> list[pathlib.Path]:
+    """Write ``uav<m>.waypoints`` into ``out`` (created if missing) for every planned path."""
+    paths = planned_paths(result_dir)
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for uav, path in paths.items():
+        target = out / f"uav{uav}.waypoints"
+        write_waypoints(target, mission_items(path, origin, bearing, speed, altitude_offset,
+                                              takeoff))
+        written.append(target)
+    return written
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m experiments.export_mission",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("result_dir", type=pathlib.Path)
+    parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--origin", default=",".join(str(v) for v in PAPER_ORIGIN[:2]),
+                        help="LAT,LON[,ALT] of the façade frame's origin (default: the paper's)")
+    parser.add_argument("--bearing", type=float, default=0.0,
+                        help="direction of the façade's +y axis, degrees clockwise from north")
+    parser.add_argument("--speed", type=float, default=1.0, help="ground speed, m/s")
+    parser.add_argument("--altitude-offset", type=float, default=0.0,
+                        help="metres added to every z (altitude above home)")
+    parser.add_argument("--takeoff", action="store_true",
+                        help="insert MAV_CMD_NAV_TAKEOFF to the start altitude after home")
+    args = parser.parse_args(argv)
+    try:
+        origin = parse_origin(args.origin)
+        written = export_result(args.result_dir, args.out, origin, args.bearing, args.speed,
+                                args.altitude_offset, args.takeoff)
+    except ValueError as error:
+        parser.error(str(error))
+    for path in written:
+        print(path)
+
+
+if __name__ == "__main__":
+    main()

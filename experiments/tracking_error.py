@@ -1,0 +1,144 @@
+"""Tracking error of a flown log against the planned path (the paper's Fig. 10, §5.2).
+
+``python -m experiments.tracking_error RESULT_DIR LOG [--uav m] [--origin LAT,LON[,ALT]]
+[--bearing DEG] [--altitude-offset 0] [--out DIR]`` converts every logged position to the
+façade frame (the inverse of ``experiments.export_mission``'s mapping, same origin and
+bearing), measures its 3-D distance to the planned polyline (start, K waypoints, target),
+prints {"uav", "count", "mean", "max", "rms"} as JSON and, with ``--out``, writes
+``tracking_uav<m>.csv`` (time, x, y, z, distance) and ``tracking_uav<m>.png``.
+
+LOG is either
+- a CSV with columns time, lat, lon, alt (seconds, degrees, metres above home), or
+- an ArduPilot DataFlash ``.bin`` read with pymavlink: POS messages (Lat, Lng, RelHomeAlt)
+  when the log has them, else GPS messages with a 3-D fix (Lat, Lng, Alt - origin altitude).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from experiments.export_mission import PAPER_ORIGIN, geodetic_to_local, parse_origin
+from experiments.facade_run import planned_paths
+
+LOG_COLUMNS = ("time", "lat", "lon", "alt")
+
+
+def point_to_polyline_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """(P,) Euclidean distance from each of ``points`` (P, 3) to the polyline (V, 3), V >= 1."""
+    Q = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    V = np.asarray(polyline, dtype=np.float64).reshape(-1, 3)
+    if V.shape[0] == 1:
+        return np.linalg.norm(Q - V[0], axis=1)
+    A, d = V[:-1], np.diff(V, axis=0)                              # (S, 3)
+    length2 = np.einsum("sc,sc->s", d, d)
+    rel = Q[:, None, :] - A[None, :, :]                            # (P, S, 3)
+    # closest point of each segment: the projection parameter clipped to [0, 1]
+    t = np.einsum("psc,sc->ps", rel, d) / np.where(length2 > 0, length2, 1.0)
+    t = np.clip(t, 0.0, 1.0)
+    gap = rel - t[..., None] * d[None, :, :]
+    return np.sqrt(np.einsum("psc,psc->ps", gap, gap).min(axis=1))
+
+
+def read_log(path: pathlib.Path, origin: Sequence[float] = PAPER_ORIGIN) -> pd.DataFrame:
+    """time, lat, lon, alt (altitude above home) from a CSV or a DataFlash .bin log."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: log file not found")
+    if path.suffix.lower() == ".bin":
+        return read_dataflash(path, origin)
+    table = pd.read_csv(path)
+    missing = [c for c in LOG_COLUMNS if c not in table.columns]
+    if missing:
+        raise ValueError(f"{path}: the log lacks column(s) {missing}; a CSV log needs "
+                         f"{list(LOG_COLUMNS)}")
+    return table[list(LOG_COLUMNS)].astype(np.float64)
+
+
+def read_dataflash(path: pathlib.Path, origin: Sequence[float] = PAPER_ORIGIN) -> pd.DataFrame:
+    """POS (preferred) or GPS positions of an ArduPilot DataFlash log, via pymavlink."""
+    try:
+        from pymavlink import DFReader
+    except ImportError:
+        raise ValueError(f"{path}: reading a DataFlash .bin needs pymavlink "
+                         f"(pip install 'uavbench[logs]' or pip install pymavlink)") from None
+    h0 = parse_origin(origin)[2]
+    log = DFReader.DFReader_binary(str(path), zero_time_base=True)
+    pos, gps = [], []
+    while (msg := log.recv_match(type=["POS", "GPS"])) is not None:
+        if msg.get_type() == "POS":
+            pos.append((msg.TimeUS * 1e-6, msg.Lat, msg.Lng, msg.RelHomeAlt))
+        elif getattr(msg, "Status", 3) >= 3:  # GPS with a 3-D fix
+            gps.append((msg.TimeUS * 1e-6, msg.Lat, msg.Lng, msg.Alt - h0))
+    rows = pos or gps
+    if not rows:
+        raise ValueError(f"{path}: no POS or GPS (3-D fix) messages in this DataFlash log")
+    return pd.DataFrame(rows, columns=list(LOG_COLUMNS), dtype=np.float64)
+
+
+def tracking_error(log: pd.DataFrame, planned: np.ndarray, origin: Sequence[float] = PAPER_ORIGIN,
+                   bearing: float = 0.0, altitude_offset: float = 0.0) -> pd.DataFrame:
+    """time, x, y, z (façade frame) and distance to the planned polyline, one row per fix."""
+    local = geodetic_to_local(log["lat"].to_numpy(), log["lon"].to_numpy(), log["alt"].to_numpy(),
+                              origin, bearing, altitude_offset)
+    return pd.DataFrame({"time": log["time"].to_numpy(dtype=np.float64), "x": local[:, 0],
+                         "y": local[:, 1], "z": local[:, 2],
+                         "distance": point_to_polyline_distance(local, planned)})
+
+
+def summarise(distance: np.ndarray) -> dict:
+    d = np.asarray(distance, dtype=np.float64)
+    return {"count": int(d.size), "mean": float(d.mean()), "max": float(d.max()),
+            "rms": float(np.sqrt(np.mean(d * d)))}
+
+
+def plot_tracking(table: pd.DataFrame, uav: int, path: pathlib.Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(table["time"] - table["time"].iloc[0], table["distance"], lw=1.2)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance to planned path (m)")
+    ax.set_title(f"UAV{uav} tracking error")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m experiments.tracking_error",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("result_dir", type=pathlib.Path)
+    parser.add_argument("log", type=pathlib.Path)
+    parser.add_argument("--uav", type=int, default=1)
+    parser.add_argument("--origin", default=",".join(str(v) for v in PAPER_ORIGIN[:2]))
+    parser.add_argument("--bearing", type=float, default=0.0)
+    parser.add_argument("--altitude-offset", type=float, default=0.0)
+    parser.add_argument("--out", type=pathlib.Path, default=None)
+    args = parser.parse_args(argv)
+    try:
+        origin = parse_origin(args.origin)
+        paths = planned_paths(args.result_dir)
+        if args.uav not in paths:
+            raise ValueError(f"--uav: expected one of {sorted(paths)}, got {args.uav}")
+        table = tracking_error(read_log(args.log, origin), paths[args.uav], origin, args.bearing,
+                               args.altitude_offset)
+    except ValueError as error:
+        parser.error(str(error))
+    print(json.dumps({"uav": args.uav, **summarise(table["distance"].to_numpy())}))
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        table.to_csv(args.out / f"tracking_uav{args.uav}.csv", index=False)
+        plot_tracking(table, args.uav, args.out / f"tracking_uav{args.uav}.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,17 @@
+"""The multi-UAV façade-inspection game (paper §3.1.2-3.3, §4.2; spec facade.md).
+
+``scene``: the building, obstacles, UAVs and every cost constant; ``cost``: J_s, J_c and
+J_m = J_s + beta J_c (eqs. 21-34), vectorised over a swarm; ``problem``: one player's
+best-response problem behind the batched ``Problem`` interface.
+"""
+
+from problems.facade.problem import (
+    FacadePlayerProblem,
+    initial_paths,
+    make_player_problem,
+    rival_waypoints,
+)
+from problems.facade.scene import FacadeScene
+
+__all__ = ["FacadePlayerProblem", "FacadeScene", "initial_paths", "make_player_problem",
+           "rival_waypoints"]
