@@ -126,6 +126,14 @@ class _Page:
                  f'src="data:image/png;base64,{data}"><figcaption>'
                  f'{html.escape(caption)}</figcaption></figure>')
 
+    def image(self, slug: str, caption: str, png: Path) -> None:
+        """Inline a PNG that another module wrote."""
+        data = base64.b64encode(Path(png).read_bytes()).decode("ascii")
+        self.figures.append(slug)
+        self.add(f'<figure id="fig-{slug}"><img alt="{html.escape(caption)}" '
+                 f'src="data:image/png;base64,{data}"><figcaption>'
+                 f'{html.escape(caption)}</figcaption></figure>')
+
     def html(self, title: str) -> str:
         return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>"
                 f"{html.escape(title)}</title><style>{STYLE}</style></head><body>\n"
@@ -163,6 +171,9 @@ def build_report(dirs: Sequence[str | Path], out: str | Path = "results/report",
                  f".</p>")
         if is_sensitivity(chosen):
             _sensitivity_section(page, experiment, chosen, folder, value, scale)
+            continue
+        if set(chosen["problem"].astype(str)) == {"facade"}:
+            _facade_section(page, experiment, chosen, dirs, folder)
             continue
         # a comparison experiment: one section per variant (e.g. an encoding ablation)
         variants = (chosen["variant"].astype(str) if "variant" in chosen.columns
@@ -283,6 +294,36 @@ def _sensitivity_section(page: _Page, experiment: str, runs: pd.DataFrame, folde
     summary.to_csv(folder / "sensitivity.csv", index=False)
     page.figure(f"{slug}-sensitivity", "Median final cost against each varied parameter",
                 lambda: plot_sensitivity(runs, value, scale), folder / "figures")
+
+
+def _facade_section(page: _Page, experiment: str, runs: pd.DataFrame,
+                    dirs: Sequence[str | Path], folder: Path) -> None:
+    """Figs. 6-8 and the certificate's epsilon, from the games' run directories."""
+    from paper_figures import facade
+
+    keys = set(runs["run_key"].astype(str))
+    run_dirs = sorted(d for base in dirs for d in Path(base).glob("runs/*")
+                      if d.name.rsplit("__", 1)[-1] in keys)
+    if not run_dirs:
+        page.note("Façade figures: skipped (no run directories beside the tables).",
+                  f"{_slug(experiment)}-facade")
+        return
+    best_key = str(runs.sort_values("best_f")["run_key"].iloc[0])
+    best = next((d for d in run_dirs if d.name.endswith(best_key)), run_dirs[0])
+    figures = folder / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    slug = _slug(experiment)
+    page.heading(3, "Façade game: Figs. 6-8 and the equilibrium certificate")
+    page.image(f"{slug}-fig6", f"Fig. 6: paths and camera coverage (best seed, {best.name})",
+               facade.fig6_paths(best, figures))
+    page.image(f"{slug}-fig7", "Fig. 7: best cost per UAV over iterations (best seed)",
+               facade.fig7_convergence(best, figures))
+    page.image(f"{slug}-fig8", f"Fig. 8: final cost per UAV over {len(run_dirs)} seeds",
+               facade.fig8_histograms(run_dirs, figures))
+    page.image(f"{slug}-epsilon", "Certificate: epsilon_m = J_m(final) - J_m(best response)",
+               facade.epsilon_plot(run_dirs, figures))
+    columns = [c for c in runs.columns if c.startswith(("J_uav", "epsilon_uav"))]
+    page.table(runs[columns].describe().loc[["mean", "std", "min", "max"]], index=True)
 
 
 def _read_first(directory: Path, stem: str) -> pd.DataFrame | None:
