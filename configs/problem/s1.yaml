@@ -14,5 +14,6 @@ threats:                       # [cx, cy, R]: infinitely tall vertical cylinders
   - [650, 750, 80]
 z_bounds: [100, 200]           # [zmin, zmax] above ground
 cost: spso                     # spso (reference code, Table 2) | paper (eqs. 22-28)
+azimuth: reference             # spherical decoder: the reference's phi quirk (harmless here: heading ~45 deg)
 encoding: cartesian            # cartesian | spherical (SPSO's algorithm config sets it)
 data_dir: ${oc.select:data_dir,null}  # the top-level data_dir; null outside Hydra

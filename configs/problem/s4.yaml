@@ -15,5 +15,7 @@ threats:                       # [cx, cy, R]: infinitely tall vertical cylinders
   - [800, 500, 50]
 z_bounds: [100, 200]           # [zmin, zmax] above ground
 cost: spso                     # spso (reference code, Table 2) | paper (eqs. 22-28)
+azimuth: heading               # spherical decoder: phi from the x-axis; the reference's quirk would point
+                               # the azimuth window away from the goal (heading -41 deg): every run infeasible
 encoding: cartesian            # cartesian | spherical (SPSO's algorithm config sets it)
 data_dir: ${oc.select:data_dir,null}  # the top-level data_dir; null outside Hydra

@@ -125,7 +125,8 @@ class Spherical:
 
 
 def make_encoding(name: str, start: np.ndarray, end: np.ndarray, shape: tuple[int, int],
-                  z_bounds: tuple[float, float], waypoints: int = 10) -> Cartesian | Spherical:
+                  z_bounds: tuple[float, float], waypoints: int = 10,
+                  azimuth_from_y: bool = True) -> Cartesian | Spherical:
     """The encoding called ``name`` for a map of ``shape`` = (nrows, ncols)."""
     nrows, ncols = shape
     if name == "cartesian":
@@ -133,5 +134,5 @@ def make_encoding(name: str, start: np.ndarray, end: np.ndarray, shape: tuple[in
     if name == "spherical":
         return Spherical(start=np.asarray(start, dtype=np.float64),
                          end=np.asarray(end, dtype=np.float64), ncols=ncols, nrows=nrows,
-                         z_bounds=z_bounds, waypoints=waypoints)
+                         z_bounds=z_bounds, waypoints=waypoints, azimuth_from_y=azimuth_from_y)
     raise ValueError(f"problem.encoding: expected one of {list(ENCODINGS)}, got {name!r}")

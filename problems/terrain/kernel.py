@@ -286,3 +286,44 @@ def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np
     else:
         raise ValueError(f"cost: unknown variant {variant!r}; expected 'spso' or 'paper'")
     return out
+
+
+@njit(cache=True)
+def spherical_paths_kernel(X: np.ndarray, start: np.ndarray, end: np.ndarray, ncols: float,
+                           nrows: float, zlo: float, zhi: float, azimuth_from_y: bool,
+                           x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
+    """SPSO's decoding (spec terrain.md "Encodings") fused with the path arrays.
+
+    The same steps, in the same order, as ``encoding.Spherical.decode_swarm``: each
+    coordinate is clipped to its box as soon as it is computed and is the next one's base.
+    """
+    n_paths, dim = X.shape
+    k = dim // 3
+    for n in range(n_paths):
+        px, py, pz = start[0], start[1], start[2]
+        x[n, 0], y[n, 0], z[n, 0] = px, py, pz
+        for j in range(k):
+            r, psi, phi = X[n, 3 * j], X[n, 3 * j + 1], X[n, 3 * j + 2]
+            horizontal = r * math.cos(psi)
+            if azimuth_from_y:
+                dx, dy = horizontal * math.sin(phi), horizontal * math.cos(phi)
+            else:
+                dx, dy = horizontal * math.cos(phi), horizontal * math.sin(phi)
+            px = min(max(px + dx, 1.0), ncols)
+            py = min(max(py + dy, 1.0), nrows)
+            pz = min(max(pz + r * math.sin(psi), zlo), zhi)
+            x[n, j + 1], y[n, j + 1], z[n, j + 1] = px, py, pz
+        x[n, k + 1], y[n, k + 1], z[n, k + 1] = end[0], end[1], end[2]
+
+
+def spherical_paths(encoding, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x, y, z (N, K+2) of whole paths from spherical search vectors (``encoding.Spherical``)."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    n, k = X.shape[0], encoding.waypoints
+    x, y, z = np.empty((n, k + 2)), np.empty((n, k + 2)), np.empty((n, k + 2))
+    zlo, zhi = encoding.z_bounds
+    spherical_paths_kernel(X, np.asarray(encoding.start, dtype=np.float64),
+                           np.asarray(encoding.end, dtype=np.float64), float(encoding.ncols),
+                           float(encoding.nrows), float(zlo), float(zhi),
+                           bool(encoding.azimuth_from_y), x, y, z)
+    return x, y, z

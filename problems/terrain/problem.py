@@ -26,7 +26,7 @@ class TerrainProblem:
 
     def __init__(self, scenario: Scenario, dem: np.ndarray, cost: str = "spso",
                  encoding: str = "cartesian", backend: str = "numba", waypoints: int = 10,
-                 cost_params: Any = None) -> None:
+                 cost_params: Any = None, azimuth: str = "reference") -> None:
         where = scenario.source or f"problem {scenario.name!r}"
         if cost not in COSTS:
             raise ValueError(f"{where}: field 'cost' must be one of {list(COSTS)}, got {cost!r}")
@@ -56,8 +56,12 @@ class TerrainProblem:
         self.backend = backend
         self.waypoints = int(waypoints)
         self.term_names = term_names
+        if azimuth not in AZIMUTHS:
+            raise ValueError(f"{where}: field 'azimuth' must be one of {list(AZIMUTHS)}, "
+                             f"got {azimuth!r}")
         self.encoding = make_encoding(encoding, scenario.start, scenario.end, dem.shape,
-                                      scenario.z_bounds, self.waypoints)
+                                      scenario.z_bounds, self.waypoints,
+                                      azimuth_from_y=azimuth == "reference")
         self._reference = reference
         if backend == "numba":  # imported here: numba loads only when the kernel is used
             from problems.terrain.kernel import fused_terms
@@ -115,6 +119,10 @@ class TerrainProblem:
         X = as_swarm(X, self.dim, f"problem {self.name!r}")
         if not np.isfinite(X).all():
             raise ValueError(f"problem {self.name!r}: X holds non-finite values (NaN or inf)")
+        if self.backend == "numba" and self.encoding.name == "spherical":
+            from problems.terrain.kernel import spherical_paths  # the fused decoder
+
+            return spherical_paths(self.encoding, X)
         W = self.encoding.decode_swarm(X)
         n, k = W.shape[0], self.waypoints
         out = []
@@ -137,15 +145,21 @@ class TerrainProblem:
         return P
 
 
+# the spherical decoder's azimuth: "reference" keeps SphericalToCart.m's quirk (phi0 from the
+# x-axis, phi read from the y-axis); "heading" reads phi from the x-axis, centring the window
+# on the heading to the goal (spec terrain.md, "Encodings")
+AZIMUTHS = ("reference", "heading")
+
 FIELDS = ("kind", "name", "dem", "start", "end", "threats", "z_bounds", "cost", "encoding",
-          "data_dir", "backend", "waypoints")
+          "azimuth", "data_dir", "backend", "waypoints")
 
 
 def make_problem(*, kind: str = "terrain", name: str | None = None, dem: str | None = None,
                  start: Any = None, end: Any = None, threats: Any = None,
                  z_bounds: Any = (100.0, 200.0), cost: str = "spso",
                  encoding: str = "cartesian", data_dir: str | os.PathLike | None = None,
-                 backend: str = "numba", waypoints: int = 10, **unknown: Any) -> TerrainProblem:
+                 backend: str = "numba", waypoints: int = 10, azimuth: str = "reference",
+                 **unknown: Any) -> TerrainProblem:
     """Build a TerrainProblem from a ``configs/problem/*.yaml``'s fields (``kind`` is ignored)."""
     where = f"problem {name!r}" if name is not None else "problem"
     if unknown:
@@ -155,4 +169,4 @@ def make_problem(*, kind: str = "terrain", name: str | None = None, dem: str | N
     scenario = Scenario.from_fields(fields, source=where)
     H = resolve_dem(scenario.dem, unresolved_to_none(data_dir))
     return TerrainProblem(scenario, H, cost=cost, encoding=encoding, backend=backend,
-                          waypoints=waypoints)
+                          waypoints=waypoints, azimuth=azimuth)
