@@ -33,10 +33,10 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     # F_1: the weighted centroid, the standard Weiszfeld start (spec §3.5.1)
     F = (eta @ P) / eta.sum() if start is None else np.asarray(start, dtype=np.float64).copy()
     for _ in range(iterations):
-        d = np.linalg.norm(P - F, axis=1)
-        hit = np.flatnonzero(d <= tol)
-        if hit.size:  # eq. (14), second branch: F_j coincides with a point
-            return P[hit[0]].copy()
+        diff = P - F
+        d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        if d.min() <= tol:  # eq. (14), second branch: F_j coincides with a point
+            return P[int(np.argmax(d <= tol))].copy()
         # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
         inv = eta / d
         F = (inv @ P) / inv.sum()

@@ -100,20 +100,17 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     bounds = level_bounds(state.X.shape[0], nl)
     size = bounds[1]  # LS
     w = state.w if params.harmonised else 1.0
-    rows, V_new, X_new = [], [], []
-    for level in range(nl, 1, -1):  # levels NL..2 as vectorised blocks (steps 3-4)
-        members = order[bounds[level - 1]:bounds[level]]
-        k1, k2 = exemplar_ranks(level, members.shape[0], size, rng)
-        x, v = state.X[members], state.V[members]
-        R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
-        # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (§6.2)
-        v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
-        rows.append(members)
-        V_new.append(v)
-        X_new.append(clip_to_box(x + v, state.lower, state.upper))
-    state = replace(state, choice=k, levels=nl, rows=np.concatenate(rows),
-                    pending_V=np.concatenate(V_new))
-    return state, np.concatenate(X_new)
+    # levels NL..2 in one vectorised block (steps 3-4): every exemplar comes from a higher
+    # level's start-of-generation position, so the blocks' order cannot change the result
+    members = order[size:]
+    levels = np.minimum(np.arange(size, order.shape[0]) // size, nl - 1) + 1
+    k1, k2 = exemplar_ranks(levels, members.shape[0], size, rng)
+    x, v = state.X[members], state.V[members]
+    R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
+    # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (§6.2)
+    v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
+    state = replace(state, choice=k, levels=nl, rows=members, pending_V=v)
+    return state, clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -147,20 +144,24 @@ def level_bounds(n: int, nl: int) -> np.ndarray:
     return np.append(np.arange(nl) * size, n)
 
 
-def exemplar_ranks(level: int, m: int, size: int,
+def exemplar_ranks(level: int | np.ndarray, m: int, size: int,
                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Ranks of the two exemplars of ``m`` particles of ``level`` (1-based), better one first."""
-    if level == 2:  # two distinct particles of L_1, the lower-cost (lower-rank) one as k1
-        q1 = rng.integers(0, size, size=m)
-        q2 = rng.integers(0, size - 1, size=m)
-        q2 = q2 + (q2 >= q1)
-        return np.minimum(q1, q2), np.maximum(q1, q2)
-    # two distinct levels a < b of 1..level-1, then one of the LS members of each
-    l1 = rng.integers(0, level - 1, size=m)
-    l2 = rng.integers(0, level - 2, size=m)
+    """Ranks of the two exemplars of ``m`` particles at ``level`` (1-based; one per particle
+    or one for all), the better one first (§6.2 steps 3-4)."""
+    level = np.broadcast_to(np.asarray(level), (m,))
+    # level 2: two distinct particles of L_1, the lower-cost (lower-rank) one as k1
+    q1 = rng.integers(0, size, size=m)
+    q2 = rng.integers(0, size - 1, size=m)
+    q2 = q2 + (q2 >= q1)
+    # level >= 3: two distinct levels a < b of 1..level-1, then one of the LS members of each
+    l1 = rng.integers(0, np.maximum(level - 1, 1))
+    l2 = rng.integers(0, np.maximum(level - 2, 1))
     l2 = l2 + (l2 >= l1)
     a, b = np.minimum(l1, l2), np.maximum(l1, l2)
-    return a * size + rng.integers(0, size, size=m), b * size + rng.integers(0, size, size=m)
+    m1, m2 = rng.integers(0, size, size=m), rng.integers(0, size, size=m)
+    two = level == 2
+    return (np.where(two, np.minimum(q1, q2), a * size + m1),
+            np.where(two, np.maximum(q1, q2), b * size + m2))
 
 
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:

@@ -102,20 +102,18 @@ def test_llso_generation_against_hand_replay(harmonised: bool) -> None:
     state = replace(state, V=np.linspace(-1.0, 1.0, 14).reshape(7, 2))
     ref = copy.deepcopy(rng)
     asked, X_new = llso.ask(params, state, rng)
-    # replay: roulette draw, then per level (3, then 2): exemplar ranks, r1, r2, r3
+    # replay: roulette draw, then levels 2..3 in one block: exemplar ranks, r1, r2, r3
     llso.roulette(llso.level_probabilities(state.records, 7.0), ref)
     order = np.array([1, 5, 3, 6, 0, 4, 2])
     w = 0.5 if harmonised else 1.0
-    expected_rows, expected_X = [], []
-    for level, members in ((3, order[4:]), (2, order[2:4])):
-        k1, k2 = llso.exemplar_ranks(level, members.shape[0], 2, ref)
-        x, v = state.X[members], state.V[members]
-        R1, R2, R3 = ref.random(x.shape), ref.random(x.shape), ref.random(x.shape)
-        v = w * R1 * v + R2 * (state.X[order[k1]] - x) + 0.4 * R3 * (state.X[order[k2]] - x)
-        expected_rows.append(members)
-        expected_X.append(np.clip(x + v, -5.0, 5.0))
-    np.testing.assert_array_equal(asked.rows, np.concatenate(expected_rows))
-    np.testing.assert_array_equal(X_new, np.concatenate(expected_X))
+    members, levels = order[2:], np.array([2, 2, 3, 3, 3])
+    k1, k2 = llso.exemplar_ranks(levels, 5, 2, ref)
+    assert (k2[:2] < 2).all() and (k2[2:] < 4).all()        # exemplars from better levels
+    x, v = state.X[members], state.V[members]
+    R1, R2, R3 = ref.random(x.shape), ref.random(x.shape), ref.random(x.shape)
+    v = w * R1 * v + R2 * (state.X[order[k1]] - x) + 0.4 * R3 * (state.X[order[k2]] - x)
+    np.testing.assert_array_equal(asked.rows, members)
+    np.testing.assert_array_equal(X_new, np.clip(x + v, -5.0, 5.0))
     # level 1 (particles 1 and 5) is not asked for and passes unchanged
     new_f = np.arange(5.0) + 0.5                               # best new cost 0.5 < 1
     told = llso.tell(params, asked, X_new, new_f)
