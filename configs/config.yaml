@@ -26,7 +26,7 @@ sweep:                       # the grid of experiments.sweep and of `experiments
   algorithms: [fwlpso]
   problems: [e1]
   seeds: null               # a list, or {start: 0, stop: 50}
-  variants: {default: []}    # name -> extra overrides (sensitivity values, ...)
+  variants: null             # name -> extra overrides (sensitivity values, ...); null: one "default"
   algorithm_overrides: {}     # algorithm -> extra overrides (schedule horizons, ...)
 
 hydra:

@@ -6,6 +6,7 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+import yaml
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
@@ -49,8 +50,11 @@ def test_every_experiment_composes_and_plans(experiment):
     with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
         cfg = compose("config", overrides=[f"experiment={experiment}"])
         specs = plan(cfg, [f"experiment={experiment}"])
-    variants = len(sweep.get("variants") or {"default": []})
-    assert len(specs) > 0 and len({s["variant"] for s in specs}) == variants
+    raw = yaml.safe_load((CONFIGS / "experiment" / f"{experiment}.yaml").read_text())
+    variants = set(raw["sweep"].get("variants") or {"default": []})
+    assert {s["variant"] for s in specs} == variants   # the experiment's own, nothing merged in
+    cells = len(sweep["algorithms"]) * len(sweep["problems"]) * len(variants)
+    assert len(specs) == cells * len({s["seed"] for s in specs})
 
 
 def test_the_slurm_launcher_composes():
