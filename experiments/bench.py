@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -57,8 +56,8 @@ def main(argv: list[str] | None = None) -> None:
     ours = time_ours(problem, budget)
     if not args.skip_peers:
         peers(problem, budget, ours)
-    registry(problem, budget)
-    scaling(problem)
+    registry(problem, budget, args.data_dir)
+    scaling(problem, args.data_dir)
     memory(problem.name, args.data_dir)
     if args.protocol:
         protocol(args.data_dir)
@@ -174,17 +173,19 @@ class _Timed:
         return f
 
 
-def registry(problem, budget: Budget) -> None:
+def registry(problem, budget: Budget, data_dir: str | None) -> None:
     print("3. every registered algorithm, one run each")
     print(f"  {'algorithm':24s} {'wall s':>8s} {'evals':>8s} {'evals/s':>10s} "
           f"{'in cost':>8s} {'discarded':>10s} {'final cost':>12s}")
     for key, algorithm in ALGORITHMS.items():
         encoding = "spherical" if key == "spso" else "cartesian"
         target = problem if encoding == problem.encoding.name else \
-            build_problem({**_fields(problem), "encoding": encoding})
+            build_problem({**_fields(problem, data_dir), "encoding": encoding})
         wrapped = _Timed(target)
-        result, wall = timed(run, algorithm, algorithm.Params(), wrapped, budget,
-                             run_rng(0, key, problem.name))
+        t0 = time.perf_counter()
+        result = run(algorithm, algorithm.Params(), wrapped, budget, run_rng(0, key, problem.name),
+                     max_redraws=1000)
+        wall = time.perf_counter() - t0
         print(f"  {algorithm.label:24s} {wall:8.3f} {result.evaluations:8d} "
               f"{result.evaluations / wall:10.0f} {wrapped.seconds / wall:8.0%} "
               f"{result.evaluations_discarded:10d} {result.best_f:12.2f}")
@@ -193,9 +194,10 @@ def registry(problem, budget: Budget) -> None:
           " (see algorithms/pso.py)\n")
 
 
-def _fields(problem) -> dict:
+def _fields(problem, data_dir: str | None) -> dict:
     s = problem.scenario
-    return {"kind": "terrain", "name": s.name, "dem": s.dem, "start": s.start.tolist(),
+    return {"kind": "terrain", "name": s.name, "dem": s.dem, "data_dir": data_dir,
+            "start": s.start.tolist(),
             "end": s.end.tolist(), "threats": s.threats.tolist(),
             "z_bounds": list(s.z_bounds), "cost": problem.cost,
             "encoding": problem.encoding.name, "waypoints": problem.waypoints}
@@ -204,32 +206,36 @@ def _fields(problem) -> dict:
 # ---- 4: how the cost grows -----------------------------------------------------------------
 
 
-def evals_per_second(problem, n: int, repeat: float = 0.3) -> float:
+def evals_per_second(problem, n: int, repeat: float = 0.3, every_term: bool = False) -> float:
+    """Paths per second on random swarms; ``every_term``: no early exit at the first inf."""
     rng = np.random.default_rng(0)
     lower, upper = problem.bounds
     X = lower + (upper - lower) * rng.random((n, problem.dim))
-    problem.evaluate(X)
+    cost = problem.terms if every_term else problem.evaluate
+    cost(X)
     count, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < repeat:
-        problem.evaluate(X)
+        cost(X)
         count += n
     return count / (time.perf_counter() - t0)
 
 
-def scaling(problem) -> None:
-    base = _fields(problem)
-    print("4. cost growth (spso cost, Cartesian; per-path time relative to the first row)")
+def scaling(problem, data_dir: str | None) -> None:
+    base = _fields(problem, data_dir)
+    print("4. cost growth (spso cost, Cartesian, every term computed; time per path and its"
+          " ratio to the first column)")
     for label, variants in (
         ("waypoints K", [(k, {"waypoints": k}) for k in (5, 10, 20, 40)]),
         ("threats", [(t, {"threats": _more_threats(problem, t)}) for t in (6, 12, 24, 48)]),
     ):
-        rows = [(value, evals_per_second(build_problem({**base, **extra}), 500))
+        rows = [(value, evals_per_second(build_problem({**base, **extra}), 500, every_term=True))
                 for value, extra in variants]
         cells = [f"{value}: {1e6 / rate:6.2f} us/path (x{rows[0][1] / rate:4.1f})"
                  for value, rate in rows]
         print(f"  {label:12s} " + "  ".join(cells))
     rows = [(n, evals_per_second(problem, n)) for n in (50, 500, 5000)]
-    print("  swarm size   " + "  ".join(f"{n}: {rate:10.0f} paths/s" for n, rate in rows) + "\n")
+    cells = [f"{n}: {rate:10.0f} paths/s" for n, rate in rows]
+    print("  swarm size (evaluate, random paths) " + "  ".join(cells) + "\n")
 
 
 def _more_threats(problem, count: int) -> list[list[float]]:
@@ -255,32 +261,36 @@ def memory(name: str, data_dir: str | None) -> None:
     code = ("import sys; from experiments.bench import _one_run; _one_run(sys.argv[1], "
             "sys.argv[2] if len(sys.argv) > 2 else None)")
     args = [sys.executable, "-c", code, name] + ([data_dir] if data_dir else [])
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    subprocess.run(args, cwd=ROOT, check=True)
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(f"5. peak resident memory of one fwlpso run in a fresh process: {peak / 1024:.0f} MB"
-          + (" (at least)" if peak == before else ""))
+    out = subprocess.run(args, cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    print(f"5. peak resident memory of one fwlpso run in a fresh process: {float(out):.0f} MB")
 
 
 def _one_run(name: str, data_dir: str | None) -> None:
+    from experiments.execute import peak_rss_mb
+
     problem, _ = scenario_problem(name, data_dir)
     algorithm = ALGORITHMS["fwlpso"]
-    run(algorithm, algorithm.Params(), problem, Budget(150), run_rng(0, "fwlpso", problem.name))
+    run(algorithm, algorithm.Params(), problem, Budget(150), run_rng(0, "fwlpso", problem.name),
+        max_redraws=1000)
+    print(peak_rss_mb())
 
 
 def protocol(data_dir: str | None) -> None:
+    import pandas as pd
+
     with tempfile.TemporaryDirectory() as tmp:
         args = [sys.executable, "-m", "experiments.sweep", "experiment=table2",
                 f"results_dir={tmp}", "progress=false"]
         if data_dir:
             args.append(f"data_dir={data_dir}")
         t0 = time.perf_counter()
-        subprocess.run(args, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        out = subprocess.run(args, cwd=ROOT, check=True, capture_output=True, text=True).stdout
         wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(f"   table2 protocol (8 algorithms x 4 scenarios x 50 seeds, N = 500, T = 150): "
-          f"{wall:.1f} s wall on {os.cpu_count()} cores; peak resident memory of the largest "
-          f"process {peak / 1024:.0f} MB")
+        runs = pd.read_parquet(Path(tmp) / "table2" / "runs.parquet")
+    parent = out.strip().splitlines()[-1].rsplit("memory of this process", 1)[-1]
+    print(f"   table2 protocol ({len(runs)} runs: 8 algorithms x 4 scenarios x 50 seeds, N = 500,"
+          f" T = 150): {wall:.1f} s wall on {os.cpu_count()} cores; peak resident memory of a "
+          f"run's worker {runs['peak_rss_mb'].max():.0f} MB, of the sweep process{parent}")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import resource
 import time
 from pathlib import Path
 
@@ -93,7 +94,13 @@ def _fill_single(spec: dict, directory: Path) -> dict:
         "params": json.dumps(spec["params"], sort_keys=True),
         "best_x": json.dumps(result.best_x.tolist()),
         "path": json.dumps(np.asarray(problem.decode(result.best_x)).tolist()),
+        "peak_rss_mb": peak_rss_mb(),
     }
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident memory so far, in MB (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _fill_facade(spec: dict, directory: Path) -> dict:

@@ -25,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from experiments import store
-from experiments.execute import execute, make_specs
+from experiments.execute import execute, make_specs, peak_rss_mb
 from experiments.grid import check_grid, expand_seeds
 
 
@@ -36,7 +36,8 @@ def main(cfg: DictConfig) -> None:
     failures = run_specs(specs, n_jobs=int(cfg.n_jobs), progress=bool(cfg.progress))
     experiment_dir = Path(cfg.results_dir) / cfg.experiment_name
     runs, _ = store.collect(experiment_dir)
-    print(f"{len(runs)} runs in {experiment_dir} (runs.parquet, curves.parquet)", flush=True)
+    print(f"{len(runs)} runs in {experiment_dir} (runs.parquet, curves.parquet); peak resident "
+          f"memory of this process {peak_rss_mb():.0f} MB", flush=True)
     if failures:
         for spec, error in failures:
             print(f"FAILED {spec['algorithm']} {spec['problem']['name']} seed {spec['seed']}:\n"

@@ -203,7 +203,12 @@ def result_dirs(tmp_path_factory) -> list[Path]:
 
 
 def test_the_default_game_config_states_the_code_defaults():
-    config = yaml.safe_load((CONFIGS / "game" / "default.yaml").read_text())
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
+        cfg = compose("config", overrides=["experiment=facade"])
+    config = OmegaConf.to_container(cfg.game, resolve=True)   # iterations: the run's budget
     certificate = config.pop("certificate")
     assert GameSettings.from_config(config) == GameSettings()
     assert CertificateSettings.from_config(certificate) == CertificateSettings()

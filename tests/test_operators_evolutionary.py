@@ -2,46 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from recording import Recording
 
 from algorithms import de, ga
 from algorithms.base import clip_to_box, uniform_in_box
 from experiments.runner import Budget, Counter, iterate, run, start
-from experiments.seeding import run_rng
 from problems import Sphere
-
-
-@dataclass
-class Recording:
-    """Sphere that counts evaluate calls and records how far any row left the box."""
-
-    inner: Sphere
-    inf_rows: int = 0                     # the first ``inf_rows`` rows evaluated cost +inf
-    calls: int = 0
-    rows: int = 0
-    outside: float = 0.0
-    name: str = field(default="recording")
-
-    @property
-    def dim(self) -> int:
-        return self.inner.dim
-
-    @property
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.inner.bounds
-
-    def evaluate(self, X: np.ndarray) -> np.ndarray:
-        lower, upper = self.bounds
-        self.outside = max(self.outside, float(np.max(lower - X)), float(np.max(X - upper)))
-        f = self.inner.evaluate(X)
-        seen = self.rows + np.arange(X.shape[0])
-        self.calls += 1
-        self.rows += X.shape[0]
-        return np.where(seen < self.inf_rows, np.inf, f)
-
 
 # ---- DE operators ------------------------------------------------------------------------
 
@@ -248,45 +218,3 @@ def test_evaluation_counts_at_paper_settings(name: str) -> None:
     assert result.evaluations == 75_500 and result.iterations == 150
     np.testing.assert_array_equal(np.diff(result.curve["evaluations"]), np.full(150, 500))
     assert result.evaluations_discarded == 0
-
-
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_determinism(case: str) -> None:
-    algorithm, fields = CASES[case]
-    params = algorithm.Params(population_size=20, **fields)
-
-    def once(seed: int):
-        return run(algorithm, params, Sphere(dim=5), Budget(10), run_rng(seed, case, "sphere"))
-
-    a, b, c = once(1), once(1), once(2)
-    np.testing.assert_array_equal(a.best_x, b.best_x)
-    np.testing.assert_array_equal(a.curve["best"], b.curve["best"])
-    assert not np.array_equal(a.best_x, c.best_x)
-
-
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_convergence_smoke_and_bounds(case: str) -> None:
-    algorithm, fields = CASES[case]
-    problem = Recording(Sphere(dim=10, shift=4.5))    # optimum near the upper bound 5.12
-    result = run(algorithm, algorithm.Params(population_size=40, **fields), problem,
-                 Budget(60), np.random.default_rng(4))
-    best = result.curve["best"].to_numpy()
-    assert (np.diff(best) <= 0).all()                   # best-so-far never worsens
-    assert best[-1] < 0.02 * best[0]
-    assert problem.outside <= 0.0                       # every candidate inside the box
-
-
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_infeasible_start_recovers_without_nan(case: str) -> None:
-    algorithm, fields = CASES[case]
-    problem = Recording(Sphere(dim=5), inf_rows=100)    # all-inf first population and more
-    with np.errstate(all="raise"):
-        rng, counter = np.random.default_rng(8), Counter()
-        params = algorithm.Params(population_size=20, **fields)
-        state = start(algorithm, params, problem, rng, counter)
-        assert algorithm.best(state)[1] == np.inf
-        for _ in range(40):
-            state = iterate(algorithm, params, state, problem, rng, counter)
-    x, f = algorithm.best(state)
-    assert np.isfinite(f) and f < 10.0 and np.isfinite(x).all()
-    assert not np.isnan(state.X).any()

@@ -52,7 +52,8 @@ def test_scenario_files_hold_the_spec_numbers(i):
     assert s.z_bounds == e.z_bounds == (100.0, 200.0)
     fields = yaml.safe_load((REPO / "configs" / "problem" / f"s{i}.yaml").read_text())
     assert set(fields) == {"kind", "name", "dem", "start", "end", "threats", "z_bounds", "cost",
-                           "encoding", "data_dir"}
+                           "azimuth", "encoding", "data_dir"}
+    assert fields["azimuth"] == ("reference" if i <= 2 else "heading")
     assert (fields["kind"], fields["cost"], fields["encoding"]) == ("terrain", "spso", "cartesian")
 
 
