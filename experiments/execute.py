@@ -99,7 +99,17 @@ def _fill_single(spec: dict, directory: Path) -> dict:
 
 
 def peak_rss_mb() -> float:
-    """This process's peak resident memory so far, in MB (Linux reports kB)."""
+    """This process's peak resident memory so far, in MB.
+
+    Linux's VmHWM belongs to the process's own address space; ``ru_maxrss`` would also count
+    the parent's size at the fork that started a worker.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
