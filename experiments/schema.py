@@ -6,12 +6,16 @@
 runs (``results/<experiment>/runs.parquet``, built from the per-run directories):
 
 - ``run_key``: content hash of (experiment, algorithm + resolved params, problem, seed, budget)
-- ``experiment``, ``algorithm`` (registry key), ``algorithm_label`` (display name; says
-  "reconstructed" where the algorithm is), ``problem`` (scenario name: s1..s4, e1..e4, ...),
-  ``seed``
+- ``experiment``, ``variant`` (a sweep variant: "default", "spherical", "p=5", ...),
+  ``algorithm`` (registry key), ``algorithm_label`` (display name; says "reconstructed" where
+  the algorithm is), ``problem`` (scenario name: s1..s4, e1..e4, facade), ``seed``
 - ``best_f``: final best cost (float64, may be inf)
 - ``term_<name>``: the cost terms of the best candidate (``Problem.terms``)
-- ``evaluations``, ``evaluations_discarded``, ``iterations``, ``wall_time``
+- ``evaluations`` (the algorithm's, redraws included), ``evaluations_discarded`` (rows
+  evaluated speculatively and thrown away unseen), ``iterations``, ``wall_time`` (s),
+  ``peak_rss_mb`` (the worker's peak resident memory so far)
+- façade runs instead: ``J_uav<m>``, ``epsilon_uav<m>``, ``certificate_evaluations``,
+  ``certificate_wall_time``
 - ``params``: the resolved algorithm parameters, JSON text
 - ``best_x``: the best search vector, JSON list; ``path``: the decoded waypoints, JSON
   list of [x, y, z] rows, start and end included
@@ -19,10 +23,9 @@ runs (``results/<experiment>/runs.parquet``, built from the per-run directories)
 
 curves (``results/<experiment>/curves.parquet``):
 
-- ``run_key``, ``experiment``, ``algorithm``, ``problem``, ``seed``, ``iteration``,
-  ``evaluations``, ``best``
+- ``run_key``, ``experiment``, ``variant``, ``algorithm``, ``problem``, ``seed``,
+  ``iteration``, ``evaluations``, ``best`` (façade: also ``uav``)
 """
 
-RUN_KEYS = ("experiment", "algorithm", "problem", "seed")
-CURVE_COLUMNS = ("run_key", "experiment", "algorithm", "problem", "seed", "iteration",
-                 "evaluations", "best")
+CURVE_COLUMNS = ("run_key", "experiment", "variant", "algorithm", "problem", "seed",
+                 "iteration", "evaluations", "best")

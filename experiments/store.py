@@ -96,8 +96,8 @@ def collect(experiment_dir: Path, write: bool = True) -> tuple[pd.DataFrame, pd.
                 curve[column] = row.get(column)
             curves.append(curve)
     runs = pd.DataFrame(rows)
-    columns = [*CURVE_COLUMNS, "variant"]
-    curves_df = (pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=columns))
+    curves_df = (pd.concat(curves, ignore_index=True) if curves
+                 else pd.DataFrame(columns=list(CURVE_COLUMNS)))
     if write and rows:
         atomic_parquet(runs, experiment_dir / "runs.parquet")
         atomic_parquet(curves_df, experiment_dir / "curves.parquet")
