@@ -7,12 +7,14 @@ the paper's code lineage is built on (spec algorithms.md §9.2): a scale vector
 beta ~ U(0.2, 0.8)^D redrawn per mutant, pCR = 0.2, clipping after mutation, strict "<"
 selection and in-place (asynchronous) replacement.
 
-In-place replacement is exact and batched. A generation's donors and randoms are drawn up
-front; the targets are then asked for in chunks, and a chunk ends just before the first
-target whose donors include an earlier target of the same chunk. No trial in a chunk can
-then depend on another's selection, so the result equals the particle-by-particle loop with
-exactly N evaluations per generation (no speculation, nothing discarded); the cost is about
-sqrt(pi N / 6) ~ 16 rows per ask at N = 500, i.e. ~30 evaluate calls per generation.
+In-place replacement is exact and batched, by speculation (as SPSO's asynchronous best,
+``algorithms/pso.py``). A generation's donors and randoms are drawn up front; the trials of
+all targets not yet settled are asked at once against the current population; after their
+evaluation the batch is cut just before the first target with a donor among the batch's
+earlier targets that was really replaced. Every kept trial then saw exactly what the
+particle-by-particle loop shows it; the rest are discarded unseen (``State.discarded``) and
+asked again. The result equals the sequential loop with N function evaluations per
+generation; the discarded rows cost wall time only, and few when few trials are accepted.
 """
 
 from __future__ import annotations
@@ -86,10 +88,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     if state.cursor == 0:  # a new generation: all its donors and randoms, drawn up front
         donors, scale, cross = draw_generation(params, n, state.X.shape[1], rng)
         state = replace(state, donors=donors, scale=scale, cross=cross)
-    if params.replacement == "generational":
-        rows = slice(0, n)
-    else:
-        rows = slice(state.cursor, chunk_end(state.donors, state.cursor))
+    # generational: the whole generation; in place: every target not yet settled
+    rows = slice(0, n) if params.replacement == "generational" else slice(state.cursor, n)
     U = trial_vectors(state.X, rows, state.donors, state.scale, state.cross,
                       state.lower, state.upper)
     return replace(state, pending=rows), U
@@ -105,6 +105,12 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     # greedy selection: strict "<" (YPEA107) or "<=" (Storn's code)
     old = state.fitness[rows]
     accept = fitness < old if params.selection == "strict" else fitness <= old
+    if params.replacement == "in_place" and state.donors is not None:
+        # keep the trials that saw what the sequential loop shows them
+        kept = exact_prefix(state.donors, rows.start, accept)
+        state = replace(state, discarded=state.discarded + len(fitness) - kept)
+        rows, X, fitness = slice(rows.start, rows.start + kept), X[:kept], fitness[:kept]
+        old, accept = old[:kept], accept[:kept]
     P, J = state.X.copy(), state.fitness.copy()
     P[rows] = np.where(accept[:, None], X, P[rows])
     J[rows] = np.where(accept, fitness, old)
@@ -155,12 +161,17 @@ def binomial_mask(rng: np.random.Generator, n: int, dim: int, rate: float) -> np
     return cross
 
 
-def chunk_end(donors: np.ndarray, start: int) -> int:
-    """The end of the chunk from ``start``: before the first target with a donor in [start, i)."""
-    i = np.arange(start, donors.shape[0])
-    depends = ((donors[start:] >= start) & (donors[start:] < i[:, None])).any(axis=1)
-    hits = np.flatnonzero(depends)
-    return int(i[hits[0]]) if hits.size else donors.shape[0]
+def exact_prefix(donors: np.ndarray, start: int, accept: np.ndarray) -> int:
+    """How many trials from ``start`` are exact: up to the first target with a donor among
+    the batch's earlier targets whose trial was accepted (replaced it in place)."""
+    n = donors.shape[0]
+    replaced = np.zeros(n, dtype=bool)
+    replaced[start:start + accept.shape[0]] = accept
+    i = np.arange(start, start + accept.shape[0])
+    D = donors[start:start + accept.shape[0]]
+    stale = ((D >= start) & (D < i[:, None]) & replaced[D]).any(axis=1)
+    hits = np.flatnonzero(stale)
+    return int(hits[0]) if hits.size else accept.shape[0]
 
 
 def trial_vectors(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,

@@ -58,13 +58,19 @@ def test_distinct_others() -> None:
     assert counts[counts > 0].min() > 330 and counts.max() < 470   # expected 400 each
 
 
-def test_chunk_end() -> None:
+def test_exact_prefix() -> None:
     donors = np.array([[3, 4, 5], [2, 3, 4], [1, 5, 6], [0, 1, 2], [5, 6, 0],
                        [0, 1, 2], [1, 2, 3]])
-    assert de.chunk_end(donors, 0) == 2      # target 2 uses target 1 of the chunk [0, 2)
-    assert de.chunk_end(donors, 2) == 3      # target 3 uses target 2
-    assert de.chunk_end(donors, 3) == 6      # targets 4, 5 use none of 3..; target 6 uses 3
-    assert de.chunk_end(donors, 6) == 7      # the last target ends the generation
+    none = np.zeros(7, dtype=bool)
+    assert de.exact_prefix(donors, 0, none) == 7        # nothing replaced: all exact
+    one = none.copy()
+    one[1] = True                                       # target 1 replaced in place ...
+    assert de.exact_prefix(donors, 0, one) == 2         # ... target 2 reads it: cut there
+    assert de.exact_prefix(donors, 2, one[2:]) == 5     # from 2: none of 2..6 replaced
+    three = none.copy()
+    three[3] = True
+    assert de.exact_prefix(donors, 3, three[3:]) == 3   # target 6 reads 3 (3, 4, 5 kept)
+    assert de.exact_prefix(donors, 4, none[4:]) == 3
 
 
 def _de_state(X: np.ndarray, fitness: np.ndarray) -> de.State:
@@ -117,8 +123,8 @@ def test_de_chunked_in_place_equals_sequential_loop() -> None:
     X, f = _reference_de(params, Sphere(dim=4, shift=3.0), 15, np.random.default_rng(11))
     np.testing.assert_array_equal(state.X, X)
     np.testing.assert_array_equal(state.fitness, f)
-    assert counter.computed == 12 * 16                  # exactly N per generation
-    assert problem.calls > 2 * 15                       # the generations were chunked
+    assert counter.computed - state.discarded == 12 * 16  # exactly N per generation
+    assert state.discarded > 0 and problem.calls > 15   # the speculation was cut, and re-asked
     # generational replacement is a different algorithm on the same draws
     params_g = replace(params, replacement="generational")
     rng = np.random.default_rng(11)
@@ -217,4 +223,4 @@ def test_evaluation_counts_at_paper_settings(name: str) -> None:
                  np.random.default_rng(0))
     assert result.evaluations == 75_500 and result.iterations == 150
     np.testing.assert_array_equal(np.diff(result.curve["evaluations"]), np.full(150, 500))
-    assert result.evaluations_discarded == 0
+    assert result.evaluations_discarded == 0 or name == "de"   # DE's in-place speculation
