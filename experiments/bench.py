@@ -190,8 +190,8 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
               f"{result.evaluations / wall:10.0f} {wrapped.seconds / wall:8.0%} "
               f"{result.evaluations_discarded:10d} {result.best_f:12.2f}")
     print("  in cost: share of the wall time inside the cost; the rest is the optimizer's"
-          " own work.\n  discarded: SPSO's exact asynchronous best moves rows speculatively"
-          " (see algorithms/pso.py)\n")
+          " own work.\n  discarded: rows moved speculatively and thrown away unseen by SPSO's"
+          " asynchronous best and DE's in-place replacement (both exact)\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
