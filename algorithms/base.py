@@ -63,6 +63,11 @@ def check_range(owner: str, field: str, value: object, low: float, high: float) 
         raise ValueError(f"{owner}.{field}: expected a number in [{low}, {high}], got {value!r}")
 
 
+def check_bool(owner: str, field: str, value: object) -> None:
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{owner}.{field}: expected true or false, got {value!r}")
+
+
 def check_choice(owner: str, field: str, value: object, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise ValueError(f"{owner}.{field}: expected one of {list(allowed)}, got {value!r}")

@@ -24,6 +24,7 @@ from algorithms.base import (
     Algorithm,
     StateBase,
     as_bounds,
+    check_bool,
     check_positive_int,
     check_range,
     clip_to_box,
@@ -57,8 +58,7 @@ class Params:
                              f"{self.population_size} // {max(self.level_pool)}")
         check_range("llso", "phi", self.phi, 0.0, 10.0)
         check_range("llso", "selection_pressure", self.selection_pressure, 0.0, 100.0)
-        if not isinstance(self.harmonised, bool):
-            raise ValueError(f"llso.harmonised: expected true or false, got {self.harmonised!r}")
+        check_bool("llso", "harmonised", self.harmonised)
         check_range("llso", "inertia", self.inertia, 0.0, 10.0)
         check_range("llso", "inertia_damping", self.inertia_damping, 0.0, 1.0)
 

@@ -23,6 +23,7 @@ from algorithms.base import (
     Algorithm,
     StateBase,
     as_bounds,
+    check_bool,
     check_choice,
     check_positive_int,
     check_range,
@@ -61,8 +62,7 @@ class Params:
             raise ValueError(f"tpcso.top_q: must be <= population_size // 2 "
                              f"({self.population_size // 2}), got {self.top_q}")
         check_choice("tpcso", "split", self.split, ("fixed", "resplit"))
-        if not isinstance(self.harmonised, bool):
-            raise ValueError(f"tpcso.harmonised: expected true or false, got {self.harmonised!r}")
+        check_bool("tpcso", "harmonised", self.harmonised)
         check_range("tpcso", "inertia", self.inertia, 0.0, 10.0)
         check_range("tpcso", "inertia_damping", self.inertia_damping, 0.0, 1.0)
 

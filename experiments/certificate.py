@@ -31,7 +31,13 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import Bounds, minimize
 
-from algorithms.base import Algorithm, check_choice, check_positive_int, check_range
+from algorithms.base import (
+    Algorithm,
+    check_bool,
+    check_choice,
+    check_positive_int,
+    check_range,
+)
 from experiments.runner import Counter, iterate
 from experiments.seeding import run_rng
 from problems.facade.problem import FacadePlayerProblem, rival_waypoints
@@ -53,8 +59,7 @@ class CertificateSettings:
     def __post_init__(self) -> None:
         check_positive_int("certificate", "population_factor", self.population_factor)
         check_positive_int("certificate", "iteration_factor", self.iteration_factor, 0)
-        if not isinstance(self.polish, bool):
-            raise ValueError(f"certificate.polish: expected true or false, got {self.polish!r}")
+        check_bool("certificate", "polish", self.polish)
         check_choice("certificate", "polish_method", self.polish_method, POLISH_METHODS)
         check_positive_int("certificate", "polish_evaluations", self.polish_evaluations)
         check_range("certificate", "noise_tolerance", self.noise_tolerance, 0.0, 1e-3)

@@ -19,7 +19,9 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from algorithms import build_params, get_algorithm
+from algorithms.base import check_positive_int
 from experiments import store
+from experiments.grid import expand_seeds
 from experiments.runner import Budget, run
 from experiments.seeding import run_rng
 from problems import build_problem
@@ -34,12 +36,10 @@ def make_specs(cfg: DictConfig, seeds: list[int] | None = None) -> list[dict]:
     budget = dict(container["budget"])
     Budget(**budget)  # refuse a bad budget before any run starts
     redraws = container.get("initialisation", {}).get("max_redraws", 0)
-    if isinstance(redraws, bool) or not isinstance(redraws, int) or redraws < 0:
-        raise ValueError(f"initialisation.max_redraws: expected an integer >= 0, "
-                         f"got {redraws!r}")
+    check_positive_int("initialisation", "max_redraws", redraws, 0)
     if seeds is None:
         seeds = container.get("seeds") or [container["seed"]]
-    check_seeds(seeds)
+    seeds = expand_seeds(seeds, "seeds")
     base = {
         "experiment": container.get("experiment_name", "single"),
         "variant": container.get("variant") or "default",
@@ -54,15 +54,6 @@ def make_specs(cfg: DictConfig, seeds: list[int] | None = None) -> list[dict]:
     if container["problem"].get("kind") == "facade":
         base["game"] = container.get("game") or {}
     return [{**base, "seed": int(seed)} for seed in seeds]
-
-
-def check_seeds(seeds: list) -> None:
-    for seed in seeds:
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ValueError(f"seeds: expected non-negative integers, got {seed!r}")
-    if len(set(seeds)) != len(seeds):
-        duplicates = sorted({s for s in seeds if list(seeds).count(s) > 1})
-        raise ValueError(f"seeds: duplicate seeds {duplicates}")
 
 
 def execute(spec: dict) -> tuple[dict, bool]:

@@ -29,7 +29,13 @@ import numpy as np
 import pandas as pd
 
 from algorithms import fwlpso, pso
-from algorithms.base import Algorithm, check_choice, check_positive_int, stable_order
+from algorithms.base import (
+    Algorithm,
+    check_bool,
+    check_choice,
+    check_positive_int,
+    stable_order,
+)
 from experiments.runner import Counter, iterate, start
 from experiments.seeding import run_rng
 from problems.facade.problem import (
@@ -49,9 +55,7 @@ class GameSettings:
 
     def __post_init__(self) -> None:
         check_positive_int("game", "iterations", self.iterations, 0)
-        if not isinstance(self.reevaluate_bests, bool):
-            raise ValueError(f"game.reevaluate_bests: expected true or false, "
-                             f"got {self.reevaluate_bests!r}")
+        check_bool("game", "reevaluate_bests", self.reevaluate_bests)
         check_choice("game", "rival_init", self.rival_init, RIVAL_INITS)
 
     @classmethod

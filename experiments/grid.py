@@ -3,31 +3,29 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from algorithms import ALGORITHMS
+from problems.terrain.scenario import configs_dir
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
-
-def expand_seeds(seeds: object) -> list[int]:
+def expand_seeds(seeds: object, field: str = "sweep.seeds") -> list[int]:
     """``[0, 1, 2]`` or ``{start: 0, stop: 50}`` -> a list of distinct non-negative ints."""
     if isinstance(seeds, DictConfig | ListConfig):
         seeds = OmegaConf.to_container(seeds, resolve=True)
     if isinstance(seeds, Mapping):
         if set(seeds) - {"start", "stop"} or not all(_is_int(seeds.get(k)) for k in ("start",
                                                                                     "stop")):
-            raise ValueError(f"sweep.seeds: expected a list of integers or {{start: int, stop: "
+            raise ValueError(f"{field}: expected a list of integers or {{start: int, stop: "
                              f"int}}, got {seeds!r}")
         seeds = list(range(seeds["start"], seeds["stop"]))
     if not isinstance(seeds, Sequence) or isinstance(seeds, str) or not seeds:
-        raise ValueError(f"sweep.seeds: expected a non-empty list of integers, got {seeds!r}")
+        raise ValueError(f"{field}: expected a non-empty list of integers, got {seeds!r}")
     if not all(_is_int(s) and s >= 0 for s in seeds):
-        raise ValueError(f"sweep.seeds: expected non-negative integers, got {seeds!r}")
+        raise ValueError(f"{field}: expected non-negative integers, got {seeds!r}")
     if len(set(seeds)) != len(seeds):
-        raise ValueError(f"sweep.seeds: duplicate seeds in {seeds!r}")
+        raise ValueError(f"{field}: duplicate seeds in {seeds!r}")
     return [int(s) for s in seeds]
 
 
@@ -41,7 +39,7 @@ def check_grid(sweep: Mapping) -> None:
     unknown = [a for a in sweep["algorithms"] if a not in ALGORITHMS]
     if unknown:
         raise ValueError(f"sweep.algorithms: unknown {unknown}; known: {sorted(ALGORITHMS)}")
-    known_problems = sorted(p.stem for p in (CONFIGS / "problem").glob("*.yaml"))
+    known_problems = sorted(p.stem for p in (configs_dir() / "problem").glob("*.yaml"))
     unknown = [p for p in sweep["problems"] if p not in known_problems]
     if unknown:
         raise ValueError(f"sweep.problems: unknown {unknown}; known: {known_problems}")

@@ -116,6 +116,22 @@ def _length(dx, dy, da) -> float:
 
 
 @njit(cache=True)
+def weighted_sum(w1: float, t1: float, w2: float, t2: float, w3: float, t3: float, w4: float,
+                 t4: float) -> float:
+    """w1 t1 + w2 t2 + w3 t3 + w4 t4, a zero weight dropping its term (so 0 x inf = 0)."""
+    cost = 0.0
+    if w1 != 0.0:
+        cost += w1 * t1
+    if w2 != 0.0:
+        cost += w2 * t2
+    if w3 != 0.0:
+        cost += w3 * t3
+    if w4 != 0.0:
+        cost += w4 * t4
+    return cost
+
+
+@njit(cache=True)
 def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
                 drone_size, danger_dist, turning_max, climb_max, full, out):
     """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4."""
@@ -185,16 +201,7 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
                     j4 += climb
         out[n, 1], out[n, 2], out[n, 3], out[n, 4] = j1, j2, j3, j4
         # cost = b1 J1 + b2 J2 + b3 J3 + b4 J4 (a zero weight drops its term)
-        cost = 0.0
-        if w_length != 0.0:
-            cost += w_length * j1
-        if w_threat != 0.0:
-            cost += w_threat * j2
-        if w_altitude != 0.0:
-            cost += w_altitude * j3
-        if w_smooth != 0.0:
-            cost += w_smooth * j4
-        out[n, 0] = cost
+        out[n, 0] = weighted_sum(w_length, j1, w_threat, j2, w_altitude, j3, w_smooth, j4)
 
 
 @njit(cache=True)
@@ -250,16 +257,7 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
         f_sm = beta_turn * turn_sum + beta_climb * climb_sum
         out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
         # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
-        cost = 0.0
-        if w_safety != 0.0:
-            cost += w_safety * f_sa
-        if w_travel != 0.0:
-            cost += w_travel * f_tr
-        if w_altitude != 0.0:
-            cost += w_altitude * f_ac
-        if w_smooth != 0.0:
-            cost += w_smooth * f_sm
-        out[n, 0] = cost
+        out[n, 0] = weighted_sum(w_safety, f_sa, w_travel, f_tr, w_altitude, f_ac, w_smooth, f_sm)
 
 
 def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np.ndarray,
