@@ -16,7 +16,7 @@ g is the best-so-far over every evaluation, the personal bests' and the Cauchy s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     improve_personal_best,
     stable_order,
     uniform_in_box,
@@ -96,7 +97,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
         R1, R2 = rng.random(state.X.shape), rng.random(state.X.shape)
         V, X = pso.move(params, state, R1, R2, slice(None))
-        return replace(state, pending_V=V), X
+        return evolve(state, pending_V=V), X
     # even iteration: DE/rand/1/bin on the personal-best archive, clipped (docs/fidelity.md §H2)
     n, dim = state.Xp.shape
     donors = distinct_others(rng, n, 3)
@@ -109,20 +110,20 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:  # personal bests start at the positions, eq. (10)
-        return with_best(replace(state, X=X, Xp=X, Jp=fitness, initialised=True))
+        return with_best(evolve(state, X=X, Xp=X, Jp=fitness, initialised=True))
     if state.cauchy_next:  # keep g' only if strictly better; the iteration ends here
         if fitness[0] < state.best_f:
-            state = replace(state, best_x=X[0], best_f=float(fitness[0]))
-        return replace(state, cauchy_next=False, iteration=state.iteration + 1,
+            state = evolve(state, best_x=X[0], best_f=float(fitness[0]))
+        return evolve(state, cauchy_next=False, iteration=state.iteration + 1,
                        w=state.w * params.inertia_damping)  # damping once per iteration
     if (state.iteration + 1) % 2 == 1:  # PSO: personal bests, eq. (19)
         Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
-        state = replace(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
+        state = evolve(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
     else:  # DE: greedy strict "<"; an accepted trial is also the particle's position
         accept = fitness < state.Jp
         Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
-        state = replace(state, X=np.where(accept[:, None], X, state.X), Xp=Xp, Jp=Jp)
-    return replace(with_best(state), cauchy_next=True)
+        state = evolve(state, X=np.where(accept[:, None], X, state.X), Xp=Xp, Jp=Jp)
+    return evolve(with_best(state), cauchy_next=True)
 
 
 
@@ -130,7 +131,7 @@ def with_best(state: State) -> State:
     """g <- the best personal best if strictly better than g (eqs. 11a, 12; stable order)."""
     first = stable_order(state.Jp)[0]
     if state.Jp[first] < state.best_f:
-        return replace(state, best_x=state.Xp[first], best_f=float(state.Jp[first]))
+        return evolve(state, best_x=state.Xp[first], best_f=float(state.Jp[first]))
     return state
 
 

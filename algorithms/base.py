@@ -27,7 +27,7 @@ feasible is the runner's one mechanism (``initialisation.max_redraws``).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -50,6 +50,29 @@ class StateBase(Counters):
     best_x: np.ndarray
     best_f: float = np.inf
     initialised: bool = False             # False until the first population has been told
+
+
+_FIELDS: dict[type, frozenset[str]] = {}
+
+
+def evolve(state: Any, **changes: Any) -> Any:
+    """``dataclasses.replace`` for a frozen state, without re-running ``__init__``.
+
+    A shallow copy of ``state`` with ``changes``: the same object ``replace`` builds (the
+    states define no ``__post_init__``), at a tenth of its cost, which matters in a loop of
+    a few microseconds per iteration. An unknown field is refused, as ``replace`` does.
+    """
+    cls = type(state)
+    names = _FIELDS.get(cls)
+    if names is None:
+        names = _FIELDS[cls] = frozenset(f.name for f in fields(cls))
+    unknown = changes.keys() - names
+    if unknown:
+        raise TypeError(f"{cls.__name__}: no field(s) {sorted(unknown)}")
+    new = object.__new__(cls)
+    new.__dict__.update(state.__dict__)
+    new.__dict__.update(changes)
+    return new
 
 
 def best(state: StateBase) -> tuple[np.ndarray, float]:

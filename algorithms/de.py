@@ -19,7 +19,7 @@ generation; the discarded rows cost wall time only, and few when few trials are 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     first_best,
     uniform_in_box,
 )
@@ -80,19 +81,19 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     n = state.X.shape[0]
     if state.cursor == 0:  # a new generation: all its donors and randoms, drawn up front
         donors, scale, cross = draw_generation(params, n, state.X.shape[1], rng)
-        state = replace(state, donors=donors, scale=scale, cross=cross)
+        state = evolve(state, donors=donors, scale=scale, cross=cross)
     # generational: the whole generation; in place: every target not yet settled
     rows = slice(0, n) if params.replacement == "generational" else slice(state.cursor, n)
     U = trial_vectors(state.X, rows, state.donors, state.scale, state.cross,
                       state.lower, state.upper)
-    return replace(state, pending=rows), U
+    return evolve(state, pending=rows), U
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:
         first = first_best(fitness)
-        return replace(state, X=X, fitness=fitness, best_x=X[first],
+        return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
     rows = state.pending
     # greedy selection: strict "<" (YPEA107) or "<=" (Storn's code)
@@ -101,19 +102,19 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     if params.replacement == "in_place" and state.donors is not None:
         # keep the trials that saw what the sequential loop shows them
         kept = exact_prefix(state.donors, rows.start, accept)
-        state = replace(state, discarded=state.discarded + len(fitness) - kept)
+        state = evolve(state, discarded=state.discarded + len(fitness) - kept)
         rows, X, fitness = slice(rows.start, rows.start + kept), X[:kept], fitness[:kept]
         old, accept = old[:kept], accept[:kept]
     P, J = state.X.copy(), state.fitness.copy()
     P[rows] = np.where(accept[:, None], X, P[rows])
     J[rows] = np.where(accept, fitness, old)
-    state = replace(state, X=P, fitness=J, pending=None, cursor=rows.stop)
+    state = evolve(state, X=P, fitness=J, pending=None, cursor=rows.stop)
     # best solution: the first trial of the chunk that beats it (strict "<", YPEA107)
     first = first_best(fitness)
     if fitness[first] < state.best_f:
-        state = replace(state, best_x=X[first], best_f=float(fitness[first]))
+        state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
     if state.cursor == P.shape[0]:
-        state = replace(state, cursor=0, donors=None, scale=None, cross=None,
+        state = evolve(state, cursor=0, donors=None, scale=None, cross=None,
                         iteration=state.iteration + 1)
     return state
 

@@ -12,12 +12,12 @@ never evaluated (docs/fidelity.md §F4).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from uavbench.algorithms import pso
-from uavbench.algorithms.base import Algorithm, stable_order
+from uavbench.algorithms.base import Algorithm, evolve, stable_order
 from uavbench.algorithms.fermat_weber import geometric_median
 from uavbench.checks import check_choice, check_positive_int
 
@@ -52,7 +52,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     state = pso.tell(params, state, X, fitness)
     if not state.initialised:
         return state
-    return replace(state, attractor=fermat_weber_attractor(params, state, previous))
+    return evolve(state, attractor=fermat_weber_attractor(params, state, previous))
 
 
 def fermat_weber_attractor(params: Params, state: State,

@@ -16,7 +16,7 @@ uniformly.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     stable_order,
     uniform_in_box,
 )
@@ -96,14 +97,14 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:  # sort the first population, WorstCost = its worst finite cost
         order = stable_order(fitness)
-        return replace(state, X=X[order], fitness=fitness[order], initialised=True,
+        return evolve(state, X=X[order], fitness=fitness[order], initialised=True,
                        worst=running_worst(-np.inf, fitness), best_x=X[order[0]],
                        best_f=float(fitness[order[0]]))
     # merge parents, children and mutants; stable sort; update WorstCost; truncate (YPEA101)
     X_all = np.concatenate([state.X, X])
     f_all = np.concatenate([state.fitness, fitness])
     keep = stable_order(f_all)[: state.X.shape[0]]
-    return replace(state, X=X_all[keep], fitness=f_all[keep],
+    return evolve(state, X=X_all[keep], fitness=f_all[keep],
                    worst=running_worst(state.worst, f_all), iteration=state.iteration + 1,
                    best_x=X_all[keep[0]], best_f=float(f_all[keep[0]]))
 

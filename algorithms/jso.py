@@ -20,12 +20,12 @@ the reading this suite takes of jSO's "p_max = 0.25, p_min = p_max / 2") or
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm
+from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 OWNER = "jso"
@@ -125,7 +125,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     # current-to-pBest-w/1/bin with this generation's p
     U = shade.trials(rng, state, F, weighted_scale(F, spent), CR, p_schedule(params, spent))
     keys = rng.random(state.archive.shape[0] + n)  # the archive's random deletions in tell
-    return replace(state, F=F, CR=CR, deletion_keys=keys), U
+    return evolve(state, F=F, CR=CR, deletion_keys=keys), U
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:

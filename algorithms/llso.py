@@ -16,7 +16,7 @@ order NL..2 and evaluated in one batch, which equals the sequential code (docs/f
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     stable_order,
     uniform_in_box,
 )
@@ -102,7 +103,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
     # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (docs/fidelity.md §L2)
     v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
-    state = replace(state, choice=k, levels=nl, rows=members, pending_V=v)
+    state = evolve(state, choice=k, levels=nl, rows=members, pending_V=v)
     return state, clip_to_box(x + v, state.lower, state.upper)
 
 
@@ -110,7 +111,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:
         first = stable_order(fitness)[0]
-        return replace(state, X=X, fitness=fitness, best_x=X[first],
+        return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
     P, V, J = state.X.copy(), state.V.copy(), state.fitness.copy()
     P[state.rows], V[state.rows], J[state.rows] = X, state.pending_V, fitness
@@ -122,7 +123,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     # record update for the chosen k only (docs/fidelity.md §L2 step 5, §L6)
     records = state.records.copy()
     records[state.choice] = relative_improvement(previous, best_f)
-    return replace(state, X=P, V=V, fitness=J, best_x=best_x, best_f=best_f, records=records,
+    return evolve(state, X=P, V=V, fitness=J, best_x=best_x, best_f=best_f, records=records,
                    rows=None, pending_V=None, choice=-1, iteration=state.iteration + 1,
                    w=state.w * params.inertia_damping)
 

@@ -14,12 +14,12 @@ fields to the run's budget).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm
+from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_positive_int, check_range
 
 OWNER = "lshade"
@@ -75,7 +75,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     # current-to-pbest/1/bin, F on both differences
     U = shade.trials(rng, state, F, F, CR, params.p_best)
     keys = rng.random(state.archive.shape[0] + n)  # the archive's random deletions in tell
-    return replace(state, F=F, CR=CR, deletion_keys=keys), U
+    return evolve(state, F=F, CR=CR, deletion_keys=keys), U
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:

@@ -26,7 +26,7 @@ every cost the sweep returns. Speculation stays the path for every other problem
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     first_best,
     improve_personal_best,
     uniform_in_box,
@@ -102,13 +103,13 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         R1 = rng.random(state.X.shape)
         R2 = rng.random(state.X.shape)
         V, X = move(params, state, R1, R2, slice(None))
-        return replace(state, pending_V=V), X
+        return evolve(state, pending_V=V), X
     # asynchronous: draw this iteration's randoms once, then move the tail from the cursor
     if state.cursor == 0:
-        state = replace(state, R1=rng.random(state.X.shape), R2=rng.random(state.X.shape))
+        state = evolve(state, R1=rng.random(state.X.shape), R2=rng.random(state.X.shape))
     rows = slice(state.cursor, None)
     V, X = move(params, state, state.R1[rows], state.R2[rows], rows)
-    return replace(state, pending_V=V), X
+    return evolve(state, pending_V=V), X
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -118,7 +119,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     if params.gbest_update == "synchronous":
         # personal bests, eq. (19); elite and global best, eqs. (11)-(12)
         Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
-        state = replace(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
+        state = evolve(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
         return _end_iteration(params, _with_global_best(state))
     return _tell_asynchronous(params, state, X, fitness)
 
@@ -159,20 +160,20 @@ def move_reference(params: Params, state: State, R1: np.ndarray, R2: np.ndarray,
 
 def _tell_initial(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     # personal bests start at the positions, eq. (10)
-    state = replace(state, X=X, Xp=X, Jp=fitness)
-    return _with_global_best(replace(state, initialised=True))
+    state = evolve(state, X=X, Xp=X, Jp=fitness)
+    return _with_global_best(evolve(state, initialised=True))
 
 
 def _with_global_best(state: State) -> State:
     # eqs. (11a), (12): X_G and J_G are the first row of the stably sorted personal bests
     first = first_best(state.Jp)
-    return replace(state, best_x=state.Xp[first], best_f=float(state.Jp[first]),
+    return evolve(state, best_x=state.Xp[first], best_f=float(state.Jp[first]),
                    attractor=state.Xp[first])
 
 
 def _end_iteration(params: Params, state: State) -> State:
     # inertia damping once per iteration: w_t = c0 omega_damp^(t-1) (docs/fidelity.md §F11)
-    return replace(state, w=state.w * params.inertia_damping, iteration=state.iteration + 1,
+    return evolve(state, w=state.w * params.inertia_damping, iteration=state.iteration + 1,
                    cursor=0, R1=None, R2=None, pending_V=None)
 
 
@@ -183,7 +184,7 @@ def _tell_asynchronous(params: Params, state: State, X: np.ndarray, fitness: np.
     kept = len(fitness) if beats.size == 0 else int(beats[0]) + 1
     rows = slice(start, start + kept)
     Xp, Jp = improve_personal_best(state.Xp[rows], state.Jp[rows], X[:kept], fitness[:kept])
-    state = replace(
+    state = evolve(
         state,
         X=_set_rows(state.X, rows, X[:kept]),
         V=_set_rows(state.V, rows, state.pending_V[:kept]),
@@ -195,7 +196,7 @@ def _tell_asynchronous(params: Params, state: State, X: np.ndarray, fitness: np.
     )
     if beats.size:
         j = start + kept - 1
-        state = replace(state, best_x=state.Xp[j], best_f=float(state.Jp[j]), attractor=state.Xp[j])
+        state = evolve(state, best_x=state.Xp[j], best_f=float(state.Jp[j]), attractor=state.Xp[j])
     if state.cursor == state.X.shape[0]:
         return _end_iteration(params, state)
     return state
@@ -225,9 +226,9 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
         X, V, Xp, Jp, R1, R2, attractor, float(state.best_f), float(state.w),
         float(params.cognitive), float(params.social), state.vmax, state.lower, state.upper,
         params.boundary == "mirror", fitness, args)
-    state = replace(state, X=X, V=V, Xp=Xp, Jp=Jp)
+    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp)
     if improved >= 0:
-        state = replace(state, best_x=attractor, best_f=float(best_f), attractor=attractor)
+        state = evolve(state, best_x=attractor, best_f=float(best_f), attractor=attractor)
     return _end_iteration(params, state), fitness
 
 

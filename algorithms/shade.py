@@ -26,11 +26,11 @@ improvement from +inf to a finite cost weighs more than any finite one (``improv
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from uavbench.algorithms.base import StateBase, as_bounds, stable_order, uniform_in_box
+from uavbench.algorithms.base import StateBase, as_bounds, evolve, stable_order, uniform_in_box
 from uavbench.algorithms.de import binomial_mask
 from uavbench.checks import check_positive_int
 
@@ -213,7 +213,7 @@ def update_memory(state: State, S_F: np.ndarray, S_CR: np.ndarray, weights: np.n
         new_cr = lehmer_mean(S_CR, weights)
         M_CR[k] = (new_cr + M_CR[k]) / 2.0 if averaged else new_cr
     cycle = M_F.shape[0] - 1 if fixed_last else M_F.shape[0]
-    return replace(state, memory_f=M_F, memory_cr=M_CR, cr_terminal=terminal,
+    return evolve(state, memory_f=M_F, memory_cr=M_CR, cr_terminal=terminal,
                    slot=(k + 1) % cycle)
 
 
@@ -257,7 +257,7 @@ def with_best(state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     """The best so far: replaced only on strict improvement (first of ties)."""
     first = stable_order(fitness)[0]
     if fitness[first] < state.best_f or not state.initialised:
-        return replace(state, best_x=X[first], best_f=float(fitness[first]))
+        return evolve(state, best_x=X[first], best_f=float(fitness[first]))
     return state
 
 
@@ -268,7 +268,7 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:
         state = with_best(state, U, fitness)
-        return replace(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
+        return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
     old = state.fitness
     # selection: u_i replaces x_i if f(u_i) <= f(x_i); a strict improvement is a success
     replaced, success = fitness <= old, fitness < old
@@ -289,5 +289,5 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
     X, J = keep_best(X, J, n_next)
     capacity = round_half_up(archive_rate * X.shape[0])
     archive = truncate_archive(archive, state.deletion_keys, capacity)
-    return replace(state, X=X, fitness=J, archive=archive, evaluations=evaluations,
+    return evolve(state, X=X, fitness=J, archive=archive, evaluations=evaluations,
                    iteration=iteration, F=None, CR=None, deletion_keys=None)

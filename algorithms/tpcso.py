@@ -16,7 +16,7 @@ global best.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    evolve,
     stable_order,
     uniform_in_box,
 )
@@ -88,7 +89,7 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     if params.split == "resplit":
-        state = replace(state, halves=random_halves(state.X.shape[0], rng))
+        state = evolve(state, halves=random_halves(state.X.shape[0], rng))
     attractors = phase_attractors(params, state, phase(params, state.iteration))
     winners, losers, targets = [], [], []
     for k, half in enumerate(state.halves):  # two halves, each vectorised over its pairs
@@ -104,22 +105,22 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     # v <- r1 o v + r2 o (x_w - x_l) + phi r3 o (a_k - x_l)
     v = w * R1 * v + R2 * (state.X[win] - x) + params.phi * R3 * (A - x)
     # x_l <- x_l + v_l, clipped to the box
-    return replace(state, losers=lose, pending_V=v), clip_to_box(x + v, state.lower, state.upper)
+    return evolve(state, losers=lose, pending_V=v), clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:
         first = stable_order(fitness)[0]
-        return replace(state, X=X, fitness=fitness, best_x=X[first],
+        return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
     P, V, J = state.X.copy(), state.V.copy(), state.fitness.copy()
     P[state.losers], V[state.losers], J[state.losers] = X, state.pending_V, fitness
     # best-so-far (strict "<"); winners were not moved, so only the losers can improve it
     first = stable_order(fitness)[0]
     if fitness[first] < state.best_f:
-        state = replace(state, best_x=X[first], best_f=float(fitness[first]))
-    return replace(state, X=P, V=V, fitness=J, losers=None, pending_V=None,
+        state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
+    return evolve(state, X=P, V=V, fitness=J, losers=None, pending_V=None,
                    iteration=state.iteration + 1, w=state.w * params.inertia_damping)
 
 
