@@ -12,7 +12,7 @@ from uavbench.algorithms.base import evolve
 @pytest.mark.parametrize("key", ["pso", "de", "ga", "llso", "tpcso", "acvdepso", "lshade"])
 def test_evolve_builds_what_replace_builds(key):
     algorithm = ALGORITHMS[key]
-    params = replace(algorithm.Params(), population_size=20)
+    params = replace(algorithm.Params(), population_size=200)
     state, _ = algorithm.init(params, np.zeros(3), np.ones(3), np.random.default_rng(0))
     fast = evolve(state, iteration=7, best_f=1.5)
     slow = replace(state, iteration=7, best_f=1.5)
