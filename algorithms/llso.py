@@ -16,6 +16,7 @@ order NL..2 and evaluated in one batch, which equals the sequential code (docs/f
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,7 @@ from uavbench.algorithms.base import (
     as_bounds,
     clip_to_box,
     evolve,
+    first_best,
     stable_order,
     uniform_in_box,
 )
@@ -91,11 +93,41 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     nl = params.level_pool[k]
     # partition: stable ascending sort, levels of LS ranks, the remainder in L_NL (step 2)
     order = stable_order(state.fitness)
-    bounds = level_bounds(state.X.shape[0], nl)
-    size = bounds[1]  # LS
+    members, v, x = learn(params, state, order, nl, rng)
+    state = evolve(state, choice=k, levels=nl, rows=members, pending_V=v)
+    return state, x
+
+
+def learn(params: Params, state: State, order: np.ndarray, nl: int,
+          rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Levels NL..2 learn (steps 3-4), compiled: (members, new velocities, new positions).
+
+    ``llso_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
+    bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
+    """
+    from uavbench.algorithms.llso_kernel import level_move, uniforms  # numba loads on first use
+
+    n, dim = state.X.shape
+    size = n // nl  # LS
+    m = n - size
+    high1, high2 = level_highs(n, nl)
+    q1 = rng.integers(0, size, size=m)
+    q2 = rng.integers(0, size - 1, size=m)
+    l1, l2 = rng.integers(0, high1), rng.integers(0, high2)
+    m1, m2 = rng.integers(0, size, size=m), rng.integers(0, size, size=m)
+    R = uniforms(rng, (3, m, dim))  # r1, r2, r3: three consecutive (m, D) draws
     w = state.w if params.harmonised else 1.0
-    # levels NL..2 in one vectorised block (steps 3-4): every exemplar comes from a higher
-    # level's start-of-generation position, so the blocks' order cannot change the result
+    return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,
+                      float(w), float(params.phi), state.lower, state.upper)
+
+
+def learn_reference(params: Params, state: State, order: np.ndarray, nl: int,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The readable numpy ``learn``: levels NL..2 in one vectorised block (steps 3-4)."""
+    size = level_bounds(state.X.shape[0], nl)[1]  # LS
+    w = state.w if params.harmonised else 1.0
+    # every exemplar comes from a higher level's start-of-generation position, so the
+    # blocks' order cannot change the result
     members = order[size:]
     levels = np.minimum(np.arange(size, order.shape[0]) // size, nl - 1) + 1
     k1, k2 = exemplar_ranks(levels, members.shape[0], size, rng)
@@ -103,8 +135,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
     # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (docs/fidelity.md §L2)
     v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
-    state = evolve(state, choice=k, levels=nl, rows=members, pending_V=v)
-    return state, clip_to_box(x + v, state.lower, state.upper)
+    return members, v, clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -113,11 +144,14 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    P, V, J = state.X.copy(), state.V.copy(), state.fitness.copy()
-    P[state.rows], V[state.rows], J[state.rows] = X, state.pending_V, fitness
+    from uavbench.algorithms.llso_kernel import absorb  # numba loads on first use
+
+    # the learners' new positions, velocities and costs; level 1 passes unchanged
+    P, V, J = absorb(state.X, state.V, state.fitness, state.rows, np.asarray(X, dtype=np.float64),
+                     state.pending_V, fitness)
     # best-so-far after every evaluation (strict "<"; docs/fidelity.md §L7)
     previous = state.best_f
-    first = stable_order(fitness)[0]
+    first = first_best(fitness)
     best_x, best_f = (X[first], float(fitness[first])) if fitness[first] < previous \
         else (state.best_x, previous)
     # record update for the chosen k only (docs/fidelity.md §L2 step 5, §L6)
@@ -153,6 +187,18 @@ def exemplar_ranks(level: int | np.ndarray, m: int, size: int,
     two = level == 2
     return (np.where(two, np.minimum(q1, q2), a * size + m1),
             np.where(two, np.maximum(q1, q2), b * size + m2))
+
+
+@functools.lru_cache(maxsize=64)
+def level_highs(n: int, nl: int) -> tuple[np.ndarray, np.ndarray]:
+    """The exclusive bounds of ``exemplar_ranks``' level draws for ranks LS..n-1 (read-only):
+    max(level - 1, 1) and max(level - 2, 1)."""
+    size = n // nl
+    levels = np.minimum(np.arange(size, n) // size, nl - 1) + 1
+    highs = np.maximum(levels - 1, 1), np.maximum(levels - 2, 1)
+    for high in highs:
+        high.flags.writeable = False
+    return highs
 
 
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:

@@ -1,0 +1,111 @@
+"""The compiled LL-PSO generation (algorithms/llso_kernel.py) against the numpy reference.
+
+Bit for bit: ``llso.learn`` (compiled) and ``llso.learn_reference`` (numpy) must return the
+same members, velocities and positions from generators in the same state, and leave them in
+the same state, on random swarms with ties, infinite costs, every level pool entry, edge
+sizes and non-finite coordinates; the scalar clip helpers must match numpy's on special
+values (NaN, +-0, +-inf), and the tell's scatter the numpy scatter.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import llso
+from uavbench.algorithms.base import stable_order
+from uavbench.algorithms.llso_kernel import absorb, np_maximum, np_minimum, uniforms
+
+SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal arrays, NaN where NaN, and the same sign bits (so +0 is not -0)."""
+    return (a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+            and np.array_equal(np.signbit(a), np.signbit(b)))
+
+
+def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
+           w: float = 1.0) -> llso.State:
+    lower, upper = np.full(dim, -2.0), np.full(dim, 3.0)
+    X = lower + (upper - lower) * rng.random((n, dim))
+    V = rng.normal(size=(n, dim))
+    fitness = rng.integers(0, 4, n).astype(float) if ties else rng.random(n)
+    if infs:
+        fitness[rng.random(n) < 0.3] = np.inf
+    return llso.State(lower=lower, upper=upper, X=X, V=V, fitness=fitness, best_x=X[0],
+                      records=np.ones(3), w=w)
+
+
+def _both(params: llso.Params, state: llso.State, nl: int, seed: int) -> None:
+    order = stable_order(state.fitness)
+    fast_rng, slow_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    fast = llso.learn(params, state, order, nl, fast_rng)
+    slow = llso.learn_reference(params, state, order, nl, slow_rng)
+    for a, b in zip(fast, slow, strict=True):
+        assert _same(a, b)
+    assert fast_rng.bit_generator.state == slow_rng.bit_generator.state
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("nl", [2, 3, 4, 6, 8, 10, 20, 50])
+def test_learn_equals_the_numpy_reference(seed: int, nl: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.choice([2 * nl, 2 * nl + 1, 3 * nl - 1, 500, 503]))
+    dim = int(rng.choice([1, 2, 7, 30]))
+    harmonised = bool(seed % 2)
+    params = llso.Params(population_size=n, level_pool=(nl,), phi=float(rng.random()),
+                         harmonised=harmonised)
+    state = _swarm(rng, n, dim, ties=seed % 3 == 0, infs=seed % 2 == 0,
+                   w=float(rng.random()) if harmonised else 1.0)
+    _both(params, state, nl, seed)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, dim, nl = 60, 10, 6
+    state = _swarm(rng, n, dim, ties=True, infs=True)
+    X, V = state.X.copy(), state.V.copy()
+    X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
+    V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
+    lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
+    state = llso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
+                       best_x=X[0], records=np.ones(3))
+    params = llso.Params(population_size=n, level_pool=(nl,))
+    with np.errstate(all="ignore"):
+        _both(params, state, nl, seed)
+
+
+def test_scalar_clip_helpers_match_numpy() -> None:
+    for a, b in itertools.product(SPECIAL, repeat=2):
+        for mine, ufunc in ((np_maximum, np.maximum), (np_minimum, np.minimum)):
+            expected = ufunc(np.full(16, a), np.full(16, b))[0]
+            got = mine(a, b)
+            assert (np.isnan(got) and np.isnan(expected)) or \
+                (got == expected and np.signbit(got) == np.signbit(expected)), (a, b)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_absorb_equals_the_numpy_scatter(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(4, 600)), int(rng.integers(1, 31))
+    X, V, J = rng.random((n, dim)), rng.random((n, dim)), rng.random(n)
+    rows = rng.permutation(n)[: int(rng.integers(0, n + 1))]
+    Xr, Vr, Jr = rng.random((rows.size, dim)), rng.random((rows.size, dim)), rng.random(rows.size)
+    P, Q, F = X.copy(), V.copy(), J.copy()
+    P[rows], Q[rows], F[rows] = Xr, Vr, Jr
+    for a, b in zip(absorb(X, V, J, rows, Xr, Vr, Jr), (P, Q, F), strict=True):
+        assert _same(a, b)
+    assert not np.shares_memory(absorb(X, V, J, rows, Xr, Vr, Jr)[0], X)
+
+
+def test_uniforms_are_the_fresh_draws() -> None:
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    for shape in [(3, 4, 5), (3, 450, 30), (3, 1, 1), (3, 375, 30)]:
+        got = uniforms(a, shape).copy()
+        expected = np.stack([b.random(shape[1:]) for _ in range(shape[0])])
+        assert _same(got, expected)
+    assert a.bit_generator.state == b.bit_generator.state
