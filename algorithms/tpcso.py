@@ -26,6 +26,7 @@ from uavbench.algorithms.base import (
     as_bounds,
     clip_to_box,
     evolve,
+    first_best,
     stable_order,
     uniform_in_box,
 )
@@ -91,8 +92,34 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     if params.split == "resplit":
         state = evolve(state, halves=random_halves(state.X.shape[0], rng))
     attractors = phase_attractors(params, state, phase(params, state.iteration))
+    lose, v, x = learn(params, state, attractors, rng)
+    return evolve(state, losers=lose, pending_V=v), x
+
+
+def learn(params: Params, state: State, attractors: np.ndarray,
+          rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pair, compete and move the losers, compiled: (losers, new velocities, new positions).
+
+    ``tpcso_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
+    bit for bit); each half's permutation is the one ``compete`` draws.
+    """
+    from uavbench.algorithms.llso_kernel import uniforms  # numba loads on first use
+    from uavbench.algorithms.tpcso_kernel import pair_move
+
+    first, second = state.halves
+    perm0, perm1 = rng.permutation(first), rng.permutation(second)
+    m = first.shape[0] // 2 + second.shape[0] // 2
+    R = uniforms(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
+    w = state.w if params.harmonised else 1.0
+    return pair_move(state.X, state.V, state.fitness, perm0, perm1, attractors, R, float(w),
+                     float(params.phi), state.lower, state.upper)
+
+
+def learn_reference(params: Params, state: State, attractors: np.ndarray,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The readable numpy ``learn``: each half vectorised over its pairs."""
     winners, losers, targets = [], [], []
-    for k, half in enumerate(state.halves):  # two halves, each vectorised over its pairs
+    for k, half in enumerate(state.halves):
         w_k, l_k = compete(half, state.fitness, rng)
         winners.append(w_k)
         losers.append(l_k)
@@ -105,7 +132,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     # v <- r1 o v + r2 o (x_w - x_l) + phi r3 o (a_k - x_l)
     v = w * R1 * v + R2 * (state.X[win] - x) + params.phi * R3 * (A - x)
     # x_l <- x_l + v_l, clipped to the box
-    return evolve(state, losers=lose, pending_V=v), clip_to_box(x + v, state.lower, state.upper)
+    return lose, v, clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -114,10 +141,13 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    P, V, J = state.X.copy(), state.V.copy(), state.fitness.copy()
-    P[state.losers], V[state.losers], J[state.losers] = X, state.pending_V, fitness
+    from uavbench.algorithms.llso_kernel import absorb  # numba loads on first use
+
+    # the losers' new positions, velocities and costs; the winners pass unchanged
+    P, V, J = absorb(state.X, state.V, state.fitness, state.losers,
+                     np.asarray(X, dtype=np.float64), state.pending_V, fitness)
     # best-so-far (strict "<"); winners were not moved, so only the losers can improve it
-    first = stable_order(fitness)[0]
+    first = first_best(fitness)
     if fitness[first] < state.best_f:
         state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
     return evolve(state, X=P, V=V, fitness=J, losers=None, pending_V=None,

@@ -1,0 +1,78 @@
+"""The compiled TPCSO loser update (algorithms/tpcso_kernel.py) against the numpy reference.
+
+Bit for bit: ``tpcso.learn`` (compiled) and ``tpcso.learn_reference`` (numpy, through
+``compete``) must return the same losers, velocities and positions from generators in the
+same state, and leave them in the same state, on random swarms with cost ties, infinite
+costs, odd halves, every phase's attractors and non-finite coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import tpcso
+
+SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal arrays, NaN where NaN, and the same sign bits (so +0 is not -0)."""
+    return (a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+            and np.array_equal(np.signbit(a), np.signbit(b)))
+
+
+def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
+           w: float = 1.0) -> tpcso.State:
+    lower, upper = np.full(dim, -2.0), np.full(dim, 3.0)
+    X = lower + (upper - lower) * rng.random((n, dim))
+    V = rng.normal(size=(n, dim))
+    fitness = rng.integers(0, 3, n).astype(float) if ties else rng.random(n)
+    if infs:
+        fitness[rng.random(n) < 0.3] = np.inf
+    first = int(np.argmin(fitness))
+    return tpcso.State(lower=lower, upper=upper, X=X, V=V, fitness=fitness, best_x=X[first],
+                       best_f=float(fitness[first]), halves=tpcso.random_halves(n, rng), w=w,
+                       initialised=True)
+
+
+def _both(params: tpcso.Params, state: tpcso.State, current: int, seed: int) -> None:
+    attractors = tpcso.phase_attractors(params, state, current)
+    fast_rng, slow_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    fast = tpcso.learn(params, state, attractors, fast_rng)
+    slow = tpcso.learn_reference(params, state, attractors, slow_rng)
+    for a, b in zip(fast, slow, strict=True):
+        assert _same(a, b)
+    assert fast_rng.bit_generator.state == slow_rng.bit_generator.state
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("current", [1, 2, 3])
+def test_learn_equals_the_numpy_reference(seed: int, current: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    n = int(rng.choice([4, 5, 7, 10, 11, 500, 501, 503]))
+    dim = int(rng.choice([1, 2, 7, 30]))
+    harmonised = bool(seed % 2)
+    exemplar = ("mean_of_bests", "other_best", "top_q_mean")[seed % 3]
+    params = tpcso.Params(population_size=n, phi=float(rng.random()), harmonised=harmonised,
+                          phase2_exemplar=exemplar, top_q=min(3, n // 2))
+    state = _swarm(rng, n, dim, ties=seed % 3 == 0, infs=seed % 2 == 0,
+                   w=float(rng.random()) if harmonised else 1.0)
+    _both(params, state, current, seed)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, dim = 61, 10
+    state = _swarm(rng, n, dim, ties=True, infs=True)
+    X, V = state.X.copy(), state.V.copy()
+    X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
+    V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
+    lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
+    state = tpcso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
+                        best_x=X[0], halves=state.halves, initialised=True)
+    params = tpcso.Params(population_size=n)
+    with np.errstate(all="ignore"):
+        for current in (1, 2, 3):
+            _both(params, state, current, seed)
