@@ -358,6 +358,43 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
     return out[0, 0]
 
 
+@njit(cache=True)
+def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
+               end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
+               azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
+               zmin: float, zmax: float, cp: np.ndarray) -> bool:
+    """``TerrainProblem.evaluate`` of the swarm X (N, D) in one call: costs[n] for every row.
+
+    The decoding and the variant's kernel (``full=False``) as ``fused_terms`` runs them, with
+    the same arguments as ``cost_row``; False (nothing priced) if X holds NaN or inf.
+    """
+    n, dim = X.shape
+    for i in range(n):  # the problem refuses non-finite candidates
+        for d in range(dim):
+            if not math.isfinite(X[i, d]):
+                return False
+    k2 = dim // 3 + 2
+    x, y, z, out = np.empty((n, k2)), np.empty((n, k2)), np.empty((n, k2)), np.zeros((n, 5))
+    if spherical:
+        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
+    else:  # Cartesian: start, the K waypoints (x, y, z interleaved), end
+        for i in range(n):
+            x[i, 0], y[i, 0], z[i, 0] = start[0], start[1], start[2]
+            for j in range(k2 - 2):
+                x[i, j + 1], y[i, j + 1], z[i, j + 1] = X[i, 3 * j], X[i, 3 * j + 1], \
+                    X[i, 3 * j + 2]
+            x[i, k2 - 1], y[i, k2 - 1], z[i, k2 - 1] = end[0], end[1], end[2]
+    if variant == 0:
+        spso_kernel(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                    cp[6], cp[7], False, out)
+    else:
+        paper_kernel(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                     cp[6], False, out)
+    for i in range(n):
+        costs[i] = out[i, 0]
+    return True
+
+
 def row_kernel(problem) -> tuple:
     """The arguments of ``cost_row`` after its scratch arrays, for a ``TerrainProblem``."""
     encoding, p = problem.encoding, problem.cost_params

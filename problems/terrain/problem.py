@@ -65,9 +65,10 @@ class TerrainProblem:
                                       azimuth_from_y=azimuth == "reference")
         self._reference = reference
         if backend == "numba":  # imported here: numba loads only when the kernel is used
-            from uavbench.problems.terrain.kernel import fused_terms
+            from uavbench.problems.terrain.kernel import cost_swarm, fused_terms
 
-            self._fused = fused_terms
+            self._fused, self._cost_swarm = fused_terms, cost_swarm
+        self._args: tuple | None = None
 
     def __repr__(self) -> str:
         return (f"TerrainProblem(name={self.name!r}, dem={self.scenario.dem!r}, "
@@ -85,10 +86,13 @@ class TerrainProblem:
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """(N,) float64 costs; +inf for an infeasible path."""
+        if self.backend == "numba":  # decoding and cost in one compiled call (kernel.cost_swarm)
+            X = np.ascontiguousarray(as_swarm(X, self.dim, f"problem {self.name!r}"))
+            costs = np.empty(X.shape[0])
+            if not self._cost_swarm(X, costs, *self._kernel_args()):
+                raise ValueError(f"problem {self.name!r}: X holds non-finite values (NaN or inf)")
+            return costs
         x, y, z = self.paths(X)
-        if self.backend == "numba":
-            return self._fused(self.cost, x, y, z, self.dem, self.scenario.threats,
-                               self.scenario.z_bounds, self.cost_params, full=False)[:, 0]
         return self._reference(x, y, z, self.dem, self.scenario.threats, self.scenario.z_bounds,
                                self.cost_params)["cost"]
 
@@ -112,9 +116,15 @@ class TerrainProblem:
         """
         if self.backend != "numba":
             return None
-        from uavbench.problems.terrain.kernel import row_kernel
+        return "terrain", self._kernel_args()
 
-        return "terrain", row_kernel(self)
+    def _kernel_args(self) -> tuple:
+        """The compiled cost's arguments (``kernel.row_kernel``), built once per problem."""
+        if self._args is None:
+            from uavbench.problems.terrain.kernel import row_kernel
+
+            self._args = row_kernel(self)
+        return self._args
 
     def decode(self, x: np.ndarray) -> np.ndarray:
         """(K+2, 3): start, the K waypoints, end; z above ground."""
