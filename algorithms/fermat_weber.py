@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavbench.algorithms import fermat_weber_kernel as kernel
+
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
                      iterations: int = 25, start: np.ndarray | None = None,
@@ -18,18 +20,44 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     (distance <= ``tol``), eq. (14)'s second branch applies: that point is returned, since
     every point is a fixed point of the iteration. ``tol`` defaults to 1e-12 times the
     points' spread (docs/fidelity.md §F2).
+
+    The steps run compiled (``fermat_weber_kernel.weiszfeld``, bit-identical to
+    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` and a (D,)
+    start; any other layout takes the reference.
     """
+    P, eta, tol = _checked(points, weights, iterations, tol)
+    if not (P.flags.c_contiguous and eta.flags.c_contiguous) or (
+            start is not None and np.shape(start) != (P.shape[1],)):
+        return geometric_median_reference(points, weights, iterations, start, tol)
+    # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
+    F = kernel.centroid(P, eta) if start is None else np.array(start, dtype=np.float64)
+    hit = kernel.weiszfeld(P, eta, F, iterations, float(tol))
+    return F if hit < 0 else P[hit].copy()  # eq. (14), second branch: that point
+
+
+def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,
+             tol: float | None) -> tuple[np.ndarray, np.ndarray, float]:
+    """The (p, D) points, the (p,) weights and the tolerance, or ValueError."""
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 2 or P.shape[0] == 0:
         raise ValueError(f"geometric_median: points must be a non-empty (p, D) array, "
                          f"got {P.shape}")
     eta = np.ones(P.shape[0]) if weights is None else np.asarray(weights, dtype=np.float64)
-    if eta.shape != (P.shape[0],) or np.any(eta <= 0):
+    if weights is not None and (eta.shape != (P.shape[0],) or np.any(eta <= 0)):
         raise ValueError("geometric_median: weights must be positive, one per point")
     if iterations < 0:
         raise ValueError(f"geometric_median: iterations must be >= 0, got {iterations}")
-    spread = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
-    tol = 1e-12 * max(spread, 1e-300) if tol is None else tol
+    if tol is None:
+        spread = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+        tol = 1e-12 * max(spread, 1e-300)
+    return P, eta, tol
+
+
+def geometric_median_reference(points: np.ndarray, weights: np.ndarray | None = None,
+                               iterations: int = 25, start: np.ndarray | None = None,
+                               tol: float | None = None) -> np.ndarray:
+    """``geometric_median`` in plain numpy: the readable reference of the compiled steps."""
+    P, eta, tol = _checked(points, weights, iterations, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
     F = (eta @ P) / eta.sum() if start is None else np.asarray(start, dtype=np.float64).copy()
     for _ in range(iterations):

@@ -1,0 +1,194 @@
+"""Weiszfeld's iteration (eqs. 13-14) of ``algorithms/fermat_weber.py`` as one compiled loop.
+
+Bit-identical to ``fermat_weber.geometric_median_reference`` (the readable numpy version): the
+same float operations in the same order, each numpy call replaced by a loop that repeats it.
+
+- ``np.einsum("ij,ij->i", diff, diff)``: numpy's ``sum_of_products_contig_contig_outstride0_two``
+  loop, built for the wheel's x86-64-v2 baseline (two SSE lanes, no FMA): lane ``l`` sums the
+  squares of columns ``l, l+2, l+4, ...``, eight columns at a time as
+  ``acc = s_k + (s_{k+2} + (s_{k+4} + (s_{k+6} + acc)))``, then the leftover columns one
+  pair at a time, and the row is ``0 + (lane_0 + lane_1)``;
+- ``a.sum()`` on a contiguous vector: ``0 + pairwise_sum(a)`` (numpy's pairwise summation: eight
+  accumulators up to 128 items, halves of a multiple of eight above);
+- ``inv @ P``: numpy hands a C-contiguous (p, D) matrix with D >= 2 to BLAS dgemv and, when
+  D == 1, the (p,) @ (p,) product to ddot; numba's ``np.dot`` makes the same calls (to
+  scipy's OpenBLAS build). Measured equal on this machine's OpenBLAS (SkylakeX kernels),
+  ``tests/test_fermat_weber_kernel.py`` checks it on every run;
+- ``d.min() <= tol``: numpy's minimum propagates NaN, so a NaN distance blocks the early exit.
+
+Only a C-contiguous float64 ``P`` takes this path (other layouts reach BLAS another way);
+``fermat_weber.geometric_median`` falls back to the reference for the rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def block_sum(a, lo, n):
+    """numpy's pairwise-sum leaf for ``a[lo:lo + n]``, n <= 128: eight accumulators."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True)
+def pairwise_sum(a, lo, n):
+    """numpy's pairwise sum of ``a[lo:lo + n]`` (numpy/_core/src/umath/loops_utils.h.src).
+
+    Above 128 items numpy sums the halves ``n2 = n // 2 - (n // 2) % 8`` and ``n - n2``
+    recursively and adds them; this walks the same tree with an explicit stack (numba's
+    cache mishandles recursive functions, numba issue #6061).
+    """
+    if n <= 128:
+        return block_sum(a, lo, n)
+    los = np.empty(64, np.int64)
+    ns = np.empty(64, np.int64)
+    lefts = np.empty(64)
+    right_pending = np.zeros(64, np.bool_)
+    top = 0
+    los[0], ns[0], right_pending[0] = lo, n, False
+    while True:
+        # descend to the leftmost leaf of the frame on top
+        while ns[top] > 128:
+            half = ns[top] // 2 - (ns[top] // 2) % 8
+            top += 1
+            los[top], ns[top], right_pending[top] = los[top - 1], half, False
+        value = block_sum(a, los[top], ns[top])
+        top -= 1
+        # climb: a finished left half starts its right half, a finished right half adds up
+        while top >= 0:
+            half = ns[top] // 2 - (ns[top] // 2) % 8
+            if not right_pending[top]:
+                lefts[top], right_pending[top] = value, True
+                los[top + 1], ns[top + 1] = los[top] + half, ns[top] - half
+                top += 1
+                right_pending[top] = False
+                break
+            value = lefts[top] + value
+            top -= 1
+        if top < 0:
+            return value
+
+
+@njit(cache=True)
+def vector_sum(a):
+    """``a.sum()`` for a contiguous float64 vector: the identity 0 plus the pairwise sum."""
+    return 0.0 + pairwise_sum(a, 0, a.size)
+
+
+@njit(cache=True)
+def row_square_norms(P, F, d):
+    """``d = np.einsum("ij,ij->i", P - F, P - F)`` (see the module docstring for the order)."""
+    p, dim = P.shape
+    for i in range(p):
+        a0 = 0.0
+        a1 = 0.0
+        k = 0
+        while dim - k >= 8:
+            s0 = P[i, k] - F[k]
+            s1 = P[i, k + 1] - F[k + 1]
+            s2 = P[i, k + 2] - F[k + 2]
+            s3 = P[i, k + 3] - F[k + 3]
+            s4 = P[i, k + 4] - F[k + 4]
+            s5 = P[i, k + 5] - F[k + 5]
+            s6 = P[i, k + 6] - F[k + 6]
+            s7 = P[i, k + 7] - F[k + 7]
+            a0 = s0 * s0 + (s2 * s2 + (s4 * s4 + (s6 * s6 + a0)))
+            a1 = s1 * s1 + (s3 * s3 + (s5 * s5 + (s7 * s7 + a1)))
+            k += 8
+        while k < dim:
+            s0 = P[i, k] - F[k]
+            a0 = s0 * s0 + a0
+            if k + 1 < dim:
+                s1 = P[i, k + 1] - F[k + 1]
+                a1 = s1 * s1 + a1
+            k += 2
+        d[i] = 0.0 + (a0 + a1)
+
+
+@njit(cache=True)
+def weighted_point_sum(w, P, out):
+    """``out[:] = w @ P`` through the BLAS call numpy makes (dgemv; ddot when D == 1)."""
+    if P.shape[1] == 1:
+        out[0] = np.dot(w, P.reshape(P.shape[0]))
+    else:
+        np.dot(w, P, out)
+
+
+@njit(cache=True)
+def first_within(d, tol):
+    """Eq. (14)'s test ``d.min() <= tol`` then ``argmax(d <= tol)``: the index, or -1."""
+    dmin = d[0]
+    for i in range(d.size):
+        if np.isnan(d[i]):
+            return -1
+        if d[i] < dmin:
+            dmin = d[i]
+    if not dmin <= tol:
+        return -1
+    for i in range(d.size):
+        if d[i] <= tol:
+            return i
+    return -1
+
+
+@njit(cache=True)
+def weiszfeld(P, eta, F, iterations, tol):
+    """``iterations`` Weiszfeld steps from ``F`` (updated in place), eqs. (13)-(14).
+
+    Returns -1 when all steps ran (the estimate is in ``F``), or the index of the point the
+    estimate coincided with (eq. 14, second branch; the caller returns that point).
+    """
+    p, dim = P.shape
+    d = np.empty(p)
+    inv = np.empty(p)
+    num = np.empty(dim)
+    for _ in range(iterations):
+        row_square_norms(P, F, d)
+        for i in range(p):
+            d[i] = np.sqrt(d[i])
+        hit = first_within(d, tol)
+        if hit >= 0:  # eq. (14), second branch: F_j coincides with a point
+            return hit
+        # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
+        for i in range(p):
+            inv[i] = eta[i] / d[i]
+        weighted_point_sum(inv, P, num)
+        total = vector_sum(inv)
+        for k in range(dim):
+            F[k] = num[k] / total
+    return -1
+
+
+@njit(cache=True)
+def centroid(P, eta):
+    """F_1 = (eta @ P) / eta.sum(), the weighted centroid (docs/fidelity.md §F1)."""
+    F = np.empty(P.shape[1])
+    weighted_point_sum(eta, P, F)
+    total = vector_sum(eta)
+    for k in range(F.size):
+        F[k] = F[k] / total
+    return F

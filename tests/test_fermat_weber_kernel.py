@@ -1,0 +1,110 @@
+"""The compiled Weiszfeld steps (algorithms/fermat_weber_kernel.py) against the numpy reference.
+
+Bit for bit: each compiled piece repeats one numpy call (einsum's row sums of squares, the
+pairwise ``sum``, the BLAS ``@``), and ``geometric_median`` repeats
+``geometric_median_reference`` on random points of many shapes, with ties, starts on a
+point (eq. 14, second branch), weights, infinite and NaN coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import fermat_weber_kernel as kernel
+from uavbench.algorithms.fermat_weber import geometric_median, geometric_median_reference
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bits: shapes, values (NaN where NaN) and the signs of zeros."""
+    return (a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
+            and np.array_equal(np.signbit(a), np.signbit(b)))
+
+
+def _points(rng: np.random.Generator, p: int, dim: int) -> np.ndarray:
+    return rng.normal(size=(p, dim)) * 10.0 ** rng.uniform(-4, 4)
+
+
+@pytest.mark.parametrize("dim", range(1, 65))
+def test_row_square_norms_equal_einsum(dim):
+    rng = np.random.default_rng(dim)
+    for p in (1, 2, 7, 25, 130):
+        P, F = _points(rng, p, dim), rng.normal(size=dim)
+        diff = P - F
+        d = np.empty(p)
+        kernel.row_square_norms(P, F, d)
+        assert _same(d, np.einsum("ij,ij->i", diff, diff))
+
+
+def test_vector_sum_equals_numpy_pairwise_sum():
+    rng = np.random.default_rng(1)
+    sizes = [*range(1, 300), 1000, 1023, 1024, 1031, 4096, 8192, 8193, 20_001]
+    for n in sizes:
+        a = rng.uniform(size=n) * 10.0 ** rng.uniform(-8, 8, size=n)
+        assert kernel.vector_sum(a) == a.sum(), n
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
+def test_weighted_point_sum_equals_matmul(dim):
+    # numpy's (p,) @ (p, D) goes to BLAS (dgemv; ddot when D == 1), numba's np.dot too
+    rng = np.random.default_rng(dim)
+    for p in [*range(1, 41), 64, 127, 128, 129, 300, 500]:
+        P, w = _points(rng, p, dim), rng.uniform(0.0, 1.0, size=p)
+        out = np.empty(dim)
+        kernel.weighted_point_sum(w, P, out)
+        assert _same(out, w @ P), (p, dim)
+
+
+def _case(rng: np.random.Generator, trial: int):
+    dim = int(rng.integers(1, 65))
+    p = int(rng.integers(1, 300 if trial % 6 == 0 else 40))
+    P, mode = _points(rng, p, dim), trial % 8
+    if mode == 1:
+        P = np.round(P)  # ties in every coordinate
+    if mode == 2:
+        P[rng.integers(p)] = P[0]  # a repeated point
+    start = None
+    if mode == 3:
+        start = P[rng.integers(p)].copy()  # eq. (14), second branch at once
+    if mode == 4:
+        start = rng.normal(size=dim)
+    if mode == 5:
+        P[rng.integers(p), rng.integers(dim)] = np.inf
+    if mode == 6:
+        P[rng.integers(p), rng.integers(dim)] = np.nan
+    weights = None if trial % 3 else rng.uniform(0.1, 3.0, size=p)
+    tol = None if trial % 2 else 1e-12 * 10.0 ** rng.uniform(-3, 12)
+    return P, weights, int(rng.integers(0, 40)), start, tol
+
+
+def test_geometric_median_equals_the_reference():
+    rng = np.random.default_rng(7)
+    for trial in range(1500):
+        P, weights, iterations, start, tol = _case(rng, trial)
+        with np.errstate(all="ignore"):
+            ours = geometric_median(P, weights, iterations, start, tol)
+            reference = geometric_median_reference(P, weights, iterations, start, tol)
+        assert _same(ours, reference), trial
+
+
+def test_fwlpso_shape_and_the_early_exit():
+    # FWL-PSO's case: 25 elites in 30 dimensions, 25 steps, from the centroid or a point
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        P = rng.uniform(0.0, 100.0, size=(25, 30))
+        for start in (None, P[3].copy(), rng.uniform(0.0, 100.0, size=30)):
+            ours = geometric_median(P, None, 25, start, 1e-10)
+            assert _same(ours, geometric_median_reference(P, None, 25, start, 1e-10))
+    P = rng.uniform(size=(5, 4))
+    assert _same(geometric_median(P, None, 25, P[2], 1e-12), P[2])
+
+
+def test_other_layouts_take_the_reference():
+    rng = np.random.default_rng(3)
+    P = np.asfortranarray(rng.normal(size=(20, 6)))
+    strided = rng.normal(size=(20, 12))[:, ::2]
+    for points in (P, strided, P.tolist()):
+        assert _same(geometric_median(points), geometric_median_reference(points))
+    # a start numpy broadcasts against the points
+    assert _same(geometric_median(P, start=np.zeros(1)),
+                 geometric_median_reference(P, start=np.zeros(1)))
