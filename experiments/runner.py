@@ -68,20 +68,23 @@ class Counter:
 
     def count(self, problem: Problem, raw: np.ndarray, rows: int) -> np.ndarray:
         """Check and count ``rows`` costs the problem computed (``evaluate`` or its row kernel)."""
-        name = getattr(problem, "name", type(problem).__name__)
         raw = np.asarray(raw)
         if raw.dtype.kind not in "fiu" or raw.dtype == np.bool_:
-            raise ValueError(f"problem {name!r}: evaluate must return real costs, got dtype "
-                             f"{raw.dtype}")
+            raise ValueError(f"problem {_name(problem)!r}: evaluate must return real costs, got "
+                             f"dtype {raw.dtype}")
         f = raw.astype(np.float64)
         if f.shape != (rows,):
-            raise ValueError(f"problem {name!r}: evaluate returned shape {f.shape}, "
+            raise ValueError(f"problem {_name(problem)!r}: evaluate returned shape {f.shape}, "
                              f"expected ({rows},)")
-        if np.isnan(f).any() or np.isneginf(f).any():
-            raise ValueError(f"problem {name!r}: evaluate returned NaN or -inf; costs must be "
-                             f"in (-inf, +inf] (+inf marks an infeasible candidate)")
+        if rows and not f.min() > -np.inf:  # one reduction: min is NaN if any cost is NaN
+            raise ValueError(f"problem {_name(problem)!r}: evaluate returned NaN or -inf; costs "
+                             f"must be in (-inf, +inf] (+inf marks an infeasible candidate)")
         self.computed += rows
         return f
+
+
+def _name(problem: Problem) -> str:
+    return getattr(problem, "name", type(problem).__name__)
 
 
 def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Generator,
