@@ -124,7 +124,20 @@ def first_best(fitness: np.ndarray) -> int:
 
 def improve_personal_best(Xp: np.ndarray, Jp: np.ndarray, X: np.ndarray,
                           J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (19): replace a personal best only on strict improvement, L_J = (J_X < J_p)."""
+    """Eq. (19): replace a personal best only on strict improvement, L_J = (J_X < J_p).
+
+    New arrays, compiled (``pso_kernel.improve_kernel``): a selection, so exactly
+    ``improve_personal_best_reference``'s arrays (tested).
+    """
+    from uavbench.algorithms.pso_kernel import improve_kernel  # numba loads on first use
+
+    return improve_kernel(np.asarray(Xp, dtype=np.float64), np.asarray(Jp, dtype=np.float64),
+                          np.asarray(X, dtype=np.float64), np.asarray(J, dtype=np.float64))
+
+
+def improve_personal_best_reference(Xp: np.ndarray, Jp: np.ndarray, X: np.ndarray,
+                                    J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The readable eq. (19), in numpy."""
     mask = J < Jp
     return np.where(mask[:, None], X, Xp), np.where(mask, J, Jp)
 

@@ -100,16 +100,23 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     if params.gbest_update == "synchronous":
-        R1 = rng.random(state.X.shape)
-        R2 = rng.random(state.X.shape)
+        R1, R2 = draw_pair(rng, state.X.shape)
         V, X = move(params, state, R1, R2, slice(None))
         return evolve(state, pending_V=V), X
     # asynchronous: draw this iteration's randoms once, then move the tail from the cursor
     if state.cursor == 0:
-        state = evolve(state, R1=rng.random(state.X.shape), R2=rng.random(state.X.shape))
+        R1, R2 = draw_pair(rng, state.X.shape)
+        state = evolve(state, R1=R1, R2=R2)
     rows = slice(state.cursor, None)
     V, X = move(params, state, state.R1[rows], state.R2[rows], rows)
     return evolve(state, pending_V=V), X
+
+
+def draw_pair(rng: np.random.Generator, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """R1 then R2 ~ U[0, 1)^shape (eq. 15) in one call: the same numbers as two calls, since
+    ``Generator.random`` fills its output in order, one draw per element."""
+    R = rng.random((2, *shape))
+    return R[0], R[1]
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -219,7 +226,7 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
     from uavbench.algorithms.pso_kernel import async_terrain_sweep  # numba loads only here
 
     # this iteration's randoms, drawn once and in ask's order
-    R1, R2 = rng.random(state.X.shape), rng.random(state.X.shape)
+    R1, R2 = draw_pair(rng, state.X.shape)
     X, V, Xp, Jp = state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy()
     attractor, fitness = state.attractor.copy(), np.empty(X.shape[0])
     best_f, improved = async_terrain_sweep(

@@ -84,3 +84,18 @@ def move_kernel(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirr
                                        attractor[d], w, c1, c2, vmax[d], lower[d],
                                        upper[d], mirror)
     return Vn, Xn
+
+
+@njit(cache=True)
+def improve_kernel(Xp, Jp, X, J):
+    """``base.improve_personal_best_reference`` (eq. 19, strict "<"): new (Xp, Jp) arrays."""
+    n, dim = X.shape
+    Xn, Jn = np.empty((n, dim)), np.empty(n)
+    for i in range(n):
+        if J[i] < Jp[i]:
+            Jn[i] = J[i]
+            Xn[i, :] = X[i, :]
+        else:
+            Jn[i] = Jp[i]
+            Xn[i, :] = Xp[i, :]
+    return Xn, Jn

@@ -134,3 +134,33 @@ def test_the_store_path_runs_spso_without_discarded_rows_and_the_same_numbers(tm
     assert row["evaluations_discarded"] == 0 < speculative.evaluations_discarded
     assert row["best_f"] == speculative.best_f and row["evaluations"] == speculative.evaluations
     assert json.loads(row["best_x"]) == speculative.best_x.tolist()
+
+
+def test_one_draw_of_r1_and_r2_is_two_draws():
+    from uavbench.algorithms.pso import draw_pair
+
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    R1, R2 = draw_pair(a, (7, 4))
+    assert np.array_equal(R1, b.random((7, 4))) and np.array_equal(R2, b.random((7, 4)))
+    assert a.random() == b.random()  # the generators stay in step
+
+
+def test_compiled_personal_best_equals_the_numpy_reference():
+    from uavbench.algorithms.base import improve_personal_best, improve_personal_best_reference
+
+    rng = np.random.default_rng(0)
+    for n, dim in ((1, 1), (5, 3), (64, 30)):
+        Xp, X = rng.random((n, dim)), rng.random((n, dim))
+        Jp = rng.choice([1.0, 2.0, np.inf], n)
+        J = rng.choice([1.0, 2.0, np.inf], n)  # ties and infs: only a strict "<" replaces
+        fast, slow = improve_personal_best(Xp, Jp, X, J), \
+            improve_personal_best_reference(Xp, Jp, X, J)
+        for a, b in zip(fast, slow, strict=True):
+            assert a.dtype == b.dtype and np.array_equal(a, b)
+        assert not np.shares_memory(fast[0], Xp) and not np.shares_memory(fast[0], X)
+    rows = slice(2, 5)  # strided views, as the asynchronous tell passes
+    Xp, Jp, X, J = rng.random((8, 3)), rng.random(8), rng.random((8, 3)), rng.random(8)
+    assert all(np.array_equal(a, b) for a, b in zip(
+        improve_personal_best(Xp[rows], Jp[rows], X[::2][:3], J[::2][:3]),
+        improve_personal_best_reference(Xp[rows], Jp[rows], X[::2][:3], J[::2][:3]),
+        strict=True))
