@@ -30,7 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavbench.algorithms.base import StateBase, as_bounds, evolve, stable_order, uniform_in_box
+from uavbench.algorithms.base import (
+    StateBase,
+    as_bounds,
+    evolve,
+    first_best,
+    stable_order,
+    uniform_in_box,
+)
 from uavbench.algorithms.de import binomial_mask
 from uavbench.checks import check_positive_int
 
@@ -129,18 +136,30 @@ def shift_past(r: np.ndarray, taken: np.ndarray) -> np.ndarray:
 def draw_donors(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np.ndarray,
                                                                            np.ndarray]:
     """SHADE: r1 from P \\ {i}; r2 from P u A \\ {i, r1} (index >= n: the archive)."""
+    draw1, draw2 = donor_draws(rng, n, archive_size)
     i = np.arange(n)[:, None]
-    r1 = shift_past(rng.integers(0, n - 1, size=n), i)
-    r2 = shift_past(rng.integers(0, n + archive_size - 2, size=n), np.column_stack([i, r1]))
-    return r1, r2
+    r1 = shift_past(draw1, i)
+    return r1, shift_past(draw2, np.column_stack([i, r1]))
+
+
+def donor_draws(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np.ndarray,
+                                                                           np.ndarray]:
+    """The donors' raw draws: uniform over the n - 1 and n + |A| - 2 candidates left."""
+    return rng.integers(0, n - 1, size=n), rng.integers(0, n + archive_size - 2, size=n)
+
+
+def pbest_draws(rng: np.random.Generator, fitness: np.ndarray,
+                p: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The stable order of the costs, U[0,1) per individual and the count round(N p) (>= 2)."""
+    n = fitness.shape[0]
+    count = np.maximum(2, np.floor(n * np.asarray(p, dtype=float) + 0.5)).astype(int)
+    return stable_order(fitness), rng.random(n), np.minimum(count, n)
 
 
 def draw_pbest(rng: np.random.Generator, fitness: np.ndarray, p: float | np.ndarray) -> np.ndarray:
     """SHADE: x_pbest uniform among the round(N p) best (at least 2), per individual."""
-    n = fitness.shape[0]
-    count = np.maximum(2, np.floor(n * np.asarray(p, dtype=float) + 0.5)).astype(int)
-    count = np.minimum(count, n)
-    return stable_order(fitness)[(rng.random(n) * count).astype(int)]
+    order, picks, count = pbest_draws(rng, fitness, p)
+    return order[(picks * count).astype(int)]
 
 
 def current_to_pbest(X: np.ndarray, pool: np.ndarray, pbest: np.ndarray, r1: np.ndarray,
@@ -159,6 +178,21 @@ def midpoint_repair(V: np.ndarray, X: np.ndarray, lower: np.ndarray,
 
 def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
            CR: np.ndarray, p: float) -> np.ndarray:
+    """``trials_reference`` in one compiled pass (``shade_kernel.trial_kernel``): the same
+    draws, in the same order, then mutation, repair and crossover row by row."""
+    from uavbench.algorithms.shade_kernel import trial_kernel  # numba loads on first use
+
+    X, n = state.X, state.X.shape[0]
+    order, picks, count = pbest_draws(rng, state.fitness, p)
+    draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
+    # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
+    rand, jrand = rng.random((n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
+    return trial_kernel(X, state.archive, order, picks, int(count), draw1, draw2, F, Fw, CR,
+                        rand, jrand, state.lower, state.upper)
+
+
+def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
+                     CR: np.ndarray, p: float) -> np.ndarray:
     """One generation's trial vectors: pbest, donors, mutation, repair, binomial crossover."""
     X, n = state.X, state.X.shape[0]
     pbest = draw_pbest(rng, state.fitness, p)
@@ -264,6 +298,37 @@ def with_best(state: State, X: np.ndarray, fitness: np.ndarray) -> State:
 def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: int,
                     archive_rate: float, averaged: bool, fixed_last: bool,
                     max_evaluations: int | None, iterations: int | None) -> State:
+    """``tell_generation_reference`` with selection, archive, memory and LPSR in one
+    compiled pass (``shade_kernel.tell_kernel``); the schedules and the best stay here."""
+    fitness = np.asarray(fitness, dtype=np.float64)
+    if not state.initialised:
+        state = with_best(state, U, fitness)
+        return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
+    from uavbench.algorithms.shade_kernel import tell_kernel  # numba loads on first use
+
+    evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
+    # LPSR: the next population size from the fraction of the run spent
+    n_next = max(n_min, linear_size(state.n_init, n_min,
+                                    progress(evaluations, iteration, max_evaluations,
+                                             iterations)))
+    X, J, archive, M_F, M_CR, terminal, successes = tell_kernel(
+        state.X, state.fitness, U, fitness, state.archive, state.F, state.CR,
+        state.deletion_keys, state.memory_f, state.memory_cr, state.cr_terminal, state.slot,
+        averaged, n_next, float(archive_rate))
+    cycle = M_F.shape[0] - 1 if fixed_last else M_F.shape[0]  # jSO: the last entry fixed
+    slot = (state.slot + 1) % cycle if successes else state.slot
+    first = first_best(fitness)  # the best so far: strict improvement, first of ties
+    best = dict(best_x=U[first], best_f=float(fitness[first])) if \
+        fitness[first] < state.best_f else {}
+    return evolve(state, X=X, fitness=J, archive=archive, memory_f=M_F, memory_cr=M_CR,
+                  cr_terminal=terminal, slot=slot, evaluations=evaluations,
+                  iteration=iteration, F=None, CR=None, deletion_keys=None, **best)
+
+
+def tell_generation_reference(state: State, U: np.ndarray, fitness: np.ndarray, *,
+                              n_min: int, archive_rate: float, averaged: bool,
+                              fixed_last: bool, max_evaluations: int | None,
+                              iterations: int | None) -> State:
     """Selection, archive, memory update and LPSR after one generation (L-SHADE Alg. 1)."""
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:

@@ -1,0 +1,208 @@
+"""Compiled generation steps of L-SHADE and jSO (``algorithms/shade.py``), one pass each.
+
+Each is tested bit for bit against the readable numpy reference it replaces
+(``shade.trials_reference``, ``shade.tell_generation_reference``): the same float
+operations in the same order, and the random numbers drawn by the caller with numpy.
+Sums are numpy's pairwise summation (``pairwise_sum``); the first rows of a stable order
+are selected, not sorted (``smallest``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+BLOCK = 128  # numpy's PW_BLOCKSIZE: below it one 8-way unrolled loop, above it a split
+
+
+@njit(cache=True)
+def _block(a, start, n):
+    """numpy's pairwise_sum of a[start:start + n] for n <= BLOCK (umath loops_utils.h)."""
+    if n < 8:
+        res = 0.0
+        for i in range(start, start + n):
+            res += a[i]
+        return res
+    r = a[start:start + 8].copy()
+    stop = n - n % 8
+    for i in range(8, stop, 8):
+        for j in range(8):
+            r[j] += a[start + i + j]
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for i in range(stop, n):
+        res += a[start + i]
+    return res
+
+
+@njit(cache=True)
+def _half(n):
+    """numpy's split point: n / 2 rounded down to a multiple of the unroll factor 8."""
+    half = n // 2
+    return half - half % 8
+
+
+@njit(cache=True)
+def _pairwise(a, start, n):
+    """numpy's recursive pairwise_sum, sum(left half) + sum(right half) above BLOCK, as a
+    loop over an explicit stack (a cached recursive numba function does not reload)."""
+    starts, sizes = np.empty(64, dtype=np.int64), np.empty(64, dtype=np.int64)
+    left, waiting = np.empty(64), np.zeros(64, dtype=np.bool_)  # left sum done, right due
+    top, starts[0], sizes[0] = 0, start, n
+    while True:
+        if sizes[top] > BLOCK:  # descend into the left half
+            starts[top + 1], sizes[top + 1] = starts[top], _half(sizes[top])
+            top += 1
+            waiting[top] = False
+            continue
+        v = _block(a, starts[top], sizes[top])
+        top -= 1
+        while top >= 0 and waiting[top]:  # both halves done: left + right, upwards
+            v = left[top] + v
+            top -= 1
+        if top < 0:
+            return v
+        left[top], waiting[top] = v, True  # then the right half
+        half = _half(sizes[top])
+        starts[top + 1], sizes[top + 1] = starts[top] + half, sizes[top] - half
+        top += 1
+        waiting[top] = False
+
+
+@njit(cache=True)
+def pairwise_sum(a):
+    """np.sum(a) of a contiguous 1-D float64 array: the add identity 0.0, then pairwise."""
+    return 0.0 + _pairwise(a, 0, a.shape[0])
+
+
+# ---- ask: current-to-pbest/1 with the archive, midpoint repair, binomial crossover -----------
+
+
+@njit(cache=True)
+def _donors(i, draw1, draw2):
+    """SHADE donors: r1 from P \\ {i}, r2 from P u A \\ {i, r1}, each draw shifted past the
+    taken indices in ascending order (``shade.shift_past``)."""
+    r1 = draw1 + (draw1 >= i)
+    lo, hi = (i, r1) if i < r1 else (r1, i)
+    r2 = draw2 + (draw2 >= lo)
+    return r1, r2 + (r2 >= hi)
+
+
+@njit(cache=True)
+def trial_kernel(X, archive, order, picks, count, draw1, draw2, F, Fw, CR, rand, jrand, lower,
+                 upper):
+    """One generation's trial vectors U (N, D) (``shade.trials_reference``).
+
+    ``order``: the stable order of the costs; ``picks`` (N,) U[0,1) and ``count`` the pbest
+    draw; ``draw1``, ``draw2`` (N,) the donors' raw draws; ``rand`` (N, D) and ``jrand`` (N,)
+    the binomial crossover's draws.
+    """
+    n, dim = X.shape
+    U = np.empty((n, dim))
+    for i in range(n):
+        p = order[int(picks[i] * count)]                 # x_pbest among the count best
+        r1, r2 = _donors(i, draw1[i], draw2[i])
+        pool, row = (X, r2) if r2 < n else (archive, r2 - n)
+        for d in range(dim):
+            x = X[i, d]
+            # current-to-pbest/1: x + F_w (x_pbest - x) + F (x_r1 - x_r2) (SHADE; jSO F_w)
+            v = x + Fw[i] * (X[p, d] - x) + F[i] * (X[r1, d] - pool[row, d])
+            # midpoint repair: halfway from x to the violated bound (SHADE)
+            if v < lower[d]:
+                v = (lower[d] + x) / 2.0
+            if v > upper[d]:
+                v = (upper[d] + x) / 2.0
+            # binomial crossover: v where rand <= CR_i or at j_rand, else x (SHADE)
+            U[i, d] = v if rand[i, d] <= CR[i] or d == jrand[i] else x
+    return U
+
+
+# ---- tell: selection, archive, memory (Lehmer means), LPSR, archive trimming -----------------
+
+
+@njit(cache=True)
+def _weights(f_old, f_new):
+    """``shade.improvement_weights``: |df| / sum |df|, or 1/k on the k infinite ones."""
+    infinite = np.isinf(f_old) & np.isfinite(f_new)
+    k = infinite.sum()
+    if k > 0:
+        return infinite / k
+    delta = np.abs(f_old - f_new)
+    return delta / pairwise_sum(delta)
+
+
+@njit(cache=True)
+def _lehmer(values, weights, denominator):
+    """mean_WL = sum w S^2 / sum w S (L-SHADE), the denominator given."""
+    return pairwise_sum(weights * (values * values)) / denominator
+
+
+@njit(cache=True)
+def _update_memory(M_F, M_CR, terminal, k, S_F, S_CR, weights, averaged):
+    """``shade.update_memory`` on copies; entry k written (the slot's advance is the caller's)."""
+    M_F, M_CR, terminal = M_F.copy(), M_CR.copy(), terminal.copy()
+    new_f = _lehmer(S_F, weights, pairwise_sum(weights * S_F))
+    M_F[k] = (new_f + M_F[k]) / 2.0 if averaged else new_f
+    cross = pairwise_sum(weights * S_CR)
+    if terminal[k] or S_CR.max() == 0.0 or cross == 0.0:
+        terminal[k] = True
+    else:
+        new_cr = _lehmer(S_CR, weights, cross)
+        M_CR[k] = (new_cr + M_CR[k]) / 2.0 if averaged else new_cr
+    return M_F, M_CR, terminal
+
+
+@njit(cache=True)
+def smallest(values, count):
+    """np.sort(stable_order(values)[:count]): the indices of the ``count`` smallest values,
+    ties to the earlier, ascending. The stable order's first ``count`` are the values below
+    the count-th smallest v and the first of those equal to v (no NaN: the costs have none,
+    the keys are U[0,1)); one selection and one pass instead of a sort."""
+    if count <= 0:  # archive rate 0: none kept
+        return np.empty(0, dtype=np.int64)
+    v = np.partition(values, count - 1)[count - 1]
+    ties = count - (values < v).sum()  # how many of the values equal to v are kept
+    keep, m = np.empty(count, dtype=np.int64), 0
+    for i in range(values.shape[0]):
+        if values[i] < v or (values[i] == v and ties > 0):
+            ties -= values[i] == v
+            keep[m] = i
+            m += 1
+    return keep
+
+
+@njit(cache=True)
+def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal, k, averaged,
+                n_next, archive_rate):
+    """``shade.tell_generation_reference`` after the first generation, but the best and
+    the slot's advance: (X, J, archive, M_F, M_CR, terminal, success count).
+
+    ``n_next``: N_{G+1} from the LPSR schedule (at least N_min).
+    """
+    n, dim = X.shape
+    # selection: u replaces x if f(u) <= f(x); a strict improvement is a success
+    replaced, success = f_new <= fitness, f_new < fitness
+    s = success.sum()
+    P, J = np.empty((n, dim)), np.empty(n)
+    grown = np.empty((archive.shape[0] + s, dim))  # A u the parents beaten strictly
+    grown[:archive.shape[0]] = archive
+    row = archive.shape[0]
+    for i in range(n):
+        P[i] = U[i] if replaced[i] else X[i]
+        J[i] = f_new[i] if replaced[i] else fitness[i]
+        if success[i]:
+            grown[row] = X[i]
+            row += 1
+    if s > 0:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
+        M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F[success], CR[success],
+                                             _weights(fitness[success], f_new[success]),
+                                             averaged)
+    # LPSR: keep the N_{G+1} best in their order; then |A| <= round(r_arc N_{G+1})
+    if n_next < n:
+        keep = smallest(J, n_next)
+        P, J = P[keep], J[keep]
+    capacity = int(math.floor(archive_rate * P.shape[0] + 0.5))
+    if grown.shape[0] > capacity:  # random deletion: the smallest keys, in order (SHADE)
+        grown = grown[smallest(keys[:grown.shape[0]], capacity)]
+    return P, J, grown, M_F, M_CR, terminal, s

@@ -1,0 +1,161 @@
+"""L-SHADE / jSO compiled steps (algorithms/shade_kernel.py) bit for bit against their numpy
+references (shade.trials_reference, shade.tell_generation_reference, np.sum)."""
+
+from __future__ import annotations
+
+from dataclasses import fields, replace
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import jso, lshade, shade
+from uavbench.algorithms.base import stable_order
+from uavbench.algorithms.shade_kernel import pairwise_sum, smallest
+from uavbench.experiments.runner import Budget, run
+from uavbench.problems import Sphere
+
+
+def _same(a, b) -> bool:
+    """Equal values, dtypes and shapes; floats equal bit for bit (signed zeros, infs)."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype != b.dtype or a.shape != b.shape:
+        return False
+    if a.dtype.kind == "f":
+        return bool(np.array_equal(a.view(np.int64), b.view(np.int64)))
+    return bool(np.array_equal(a, b))
+
+
+def _same_state(a, b) -> None:
+    for f in fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            assert x is not None and y is not None and _same(x, y), f.name
+        else:
+            assert type(x) is type(y) and (x == y or x != x and y != y), f.name
+
+
+def _costs(rng, n, ties=False, infinite=0.0):
+    f = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 4)
+    if ties:
+        f = np.round(f, 0)
+    return np.where(rng.random(n) < infinite, np.inf, f)
+
+
+def _state(rng, n, dim, archive, memory_size=5, ties=False, infinite=0.0):
+    lower = -rng.random(dim) * 5.0
+    upper = lower + 0.5 + rng.random(dim) * 5.0
+    state, _ = shade.initial_state(lower, upper, rng, n, memory_size, 0.5, 0.5, fixed_value=0.9)
+    X = lower + (upper - lower) * rng.random((n, dim))
+    A = lower + (upper - lower) * rng.random((archive, dim))
+    f = _costs(rng, n, ties, infinite)
+    return replace(state, X=X, fitness=f, archive=A, initialised=True,
+                   best_f=float(np.min(f)), best_x=X[int(np.argmin(f))],
+                   evaluations=int(rng.integers(n, 10 * n)), iteration=int(rng.integers(1, 9)),
+                   slot=int(rng.integers(0, memory_size - 1)),
+                   memory_f=rng.random(memory_size), memory_cr=rng.random(memory_size),
+                   cr_terminal=rng.random(memory_size) < 0.3)
+
+
+def test_pairwise_sum_is_numpy_sum():
+    rng = np.random.default_rng(0)
+    for n in [*range(0, 300), 511, 512, 513, 1000, 1024, 1031, 2047, 4099]:
+        for _ in range(3):
+            a = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
+            assert pairwise_sum(a) == np.sum(a), n
+    for a in (np.array([-0.0]), np.full(9, -0.0), np.array([np.inf, 1.0]), np.empty(0)):
+        assert _same(pairwise_sum(a), np.sum(a))
+
+
+def test_smallest_is_the_head_of_the_stable_order():
+    rng = np.random.default_rng(1)
+    for trial in range(3000):
+        n = int(rng.integers(1, 700))
+        count = [1, n, int(rng.integers(0, n + 1))][trial % 3]
+        a = rng.random(n)
+        if trial % 2:  # ties, signed zeros, infinities
+            a = np.round(a * rng.integers(1, 20), 0) * rng.choice([-1.0, 1.0], n)
+            a[rng.random(n) < 0.2] = np.inf
+        assert _same(smallest(a, count), np.sort(stable_order(a)[:count]))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_compiled_trials_equal_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(4, 60)), int(rng.integers(1, 12))
+    state = _state(rng, n, dim, int(rng.integers(0, 3 * n)), ties=seed % 3 == 0,
+                   infinite=[0.0, 0.3, 1.0][seed % 3])
+    F = rng.random(n) * (1.0 if seed % 2 else 3.0)         # large steps exercise the repair
+    Fw = F * [0.7, 0.8, 1.2, 1.0][seed % 4]
+    CR = np.where(rng.random(n) < 0.2, 0.0, rng.random(n))
+    p = float(rng.random() * 0.5)
+    fast, slow = np.random.default_rng(seed + 100), np.random.default_rng(seed + 100)
+    U = shade.trials(fast, state, F, Fw, CR, p)
+    ref = shade.trials_reference(slow, state, F, Fw, CR, p)
+    assert _same(U, ref)
+    assert fast.random() == slow.random()  # the same draws consumed
+
+
+def _told(rng, n, dim, **kw):
+    state = _state(rng, n, dim, int(rng.integers(0, 3 * n)), ties=kw.pop("ties", False),
+                   infinite=kw.pop("infinite", 0.0))
+    F, CR = rng.random(n), np.where(rng.random(n) < kw.pop("cr_zero", 0.2), 0.0, rng.random(n))
+    keys = rng.random(state.archive.shape[0] + n)
+    state = replace(state, F=F, CR=CR, deletion_keys=keys, n_init=n + int(rng.integers(0, 30)))
+    U = state.lower + (state.upper - state.lower) * rng.random((n, dim))
+    return state, U
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_compiled_tell_equals_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(4, 80)), int(rng.integers(1, 8))
+    kind = seed % 5
+    state, U = _told(rng, n, dim, ties=kind == 1, infinite=[0.0, 0.2, 0.6, 0.0, 0.0][kind],
+                     cr_zero=1.0 if kind == 3 else 0.2)
+    # trial costs: better, equal, worse, infinite (kind 4: no success at all)
+    f = state.fitness.copy() if kind == 4 else np.where(
+        rng.random(n) < 0.3, state.fitness, _costs(rng, n, kind == 1, 0.1))
+    if kind == 2:
+        f = np.where(rng.random(n) < 0.5, f, rng.standard_normal(n))
+    opts = dict(n_min=4, archive_rate=[2.6, 1.0, 0.0, 0.5, 1.4][kind], averaged=seed % 2 == 0,
+                fixed_last=seed % 2 == 0, max_evaluations=[None, 5000][seed % 2],
+                iterations=[10, 40, 20, 150, 3][kind] if seed % 2 == 0 else [None, 12][kind % 2])
+    fast = shade.tell_generation(state, U, f, **opts)
+    slow = shade.tell_generation_reference(state, U, f, **opts)
+    _same_state(fast, slow)
+
+
+def test_compiled_tell_covers_the_special_cases():
+    rng = np.random.default_rng(7)
+    state, U = _told(rng, 20, 3)
+    state = replace(state, fitness=np.full(20, np.inf))
+    f = np.where(np.arange(20) % 3 == 0, 1.0, np.inf)        # infinite improvements only
+    opts = dict(n_min=4, archive_rate=1.0, averaged=False, fixed_last=False,
+                max_evaluations=None, iterations=4)
+    _same_state(shade.tell_generation(state, U, f, **opts),
+                shade.tell_generation_reference(state, U, f, **opts))
+
+
+def _run(algorithm, params, problem, budget, seed, reference, monkeypatch):
+    with monkeypatch.context() as m:
+        if reference:
+            m.setattr(shade, "trials", shade.trials_reference)
+            m.setattr(shade, "tell_generation", shade.tell_generation_reference)
+        return run(algorithm, params, problem, budget, np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("name", ["lshade", "jso"])
+@pytest.mark.parametrize("budget", [Budget(iterations=60), Budget(iterations=None,
+                                                                  evaluations=4000)])
+def test_whole_runs_equal_the_reference_path(name, budget, monkeypatch):
+    algorithm = {"lshade": lshade, "jso": jso}[name]
+    if budget.iterations is None:
+        params = algorithm.Params(population_size=80, iterations=None, max_evaluations=4000)
+    else:
+        params = algorithm.Params(population_size=80, iterations=60)
+    problem = Sphere(dim=7)
+    for seed in range(3):
+        fast = _run(algorithm.ALGORITHM, params, problem, budget, seed, False, monkeypatch)
+        slow = _run(algorithm.ALGORITHM, params, problem, budget, seed, True, monkeypatch)
+        assert _same(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
+        assert fast.curve.equals(slow.curve)
