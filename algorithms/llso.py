@@ -102,10 +102,10 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Levels NL..2 learn (steps 3-4), compiled: (members, new velocities, new positions).
 
-    ``llso_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
+    ``swarm_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
     """
-    from uavbench.algorithms.llso_kernel import level_move, uniforms  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import level_move, uniforms  # numba loads on first use
 
     n, dim = state.X.shape
     size = n // nl  # LS
@@ -144,7 +144,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    from uavbench.algorithms.llso_kernel import absorb  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
 
     # the learners' new positions, velocities and costs; level 1 passes unchanged
     P, V, J = absorb(state.X, state.V, state.fitness, state.rows, np.asarray(X, dtype=np.float64),

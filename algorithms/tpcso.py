@@ -100,11 +100,10 @@ def learn(params: Params, state: State, attractors: np.ndarray,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pair, compete and move the losers, compiled: (losers, new velocities, new positions).
 
-    ``tpcso_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
+    ``swarm_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); each half's permutation is the one ``compete`` draws.
     """
-    from uavbench.algorithms.llso_kernel import uniforms  # numba loads on first use
-    from uavbench.algorithms.tpcso_kernel import pair_move
+    from uavbench.algorithms.swarm_kernel import pair_move, uniforms  # numba loads on first use
 
     first, second = state.halves
     perm0, perm1 = rng.permutation(first), rng.permutation(second)
@@ -141,7 +140,7 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    from uavbench.algorithms.llso_kernel import absorb  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
 
     # the losers' new positions, velocities and costs; the winners pass unchanged
     P, V, J = absorb(state.X, state.V, state.fitness, state.losers,
@@ -179,7 +178,28 @@ def compete(members: np.ndarray, fitness: np.ndarray,
 
 
 def phase_attractors(params: Params, state: State, current: int) -> np.ndarray:
-    """a_k for the two halves (2, D), from the positions before any update (docs/fidelity.md §T3)"""
+    """a_k for the two halves (2, D), from the positions before any update (docs/fidelity.md §T3)
+
+    The same numbers as ``phase_attractors_reference`` (tested bit for bit): phase 1's half
+    means compiled (``swarm_kernel.half_means``), phase 2's single bests by a first-minimum
+    search instead of a sort (the same row: costs hold no NaN, the runner refuses it).
+    """
+    X, f = state.X, state.fitness
+    if current == 1 and X.shape[1] >= 2:  # the mean of each half (numpy's order of additions)
+        from uavbench.algorithms.swarm_kernel import half_means  # numba loads on first use
+
+        return half_means(X, *state.halves)
+    if current == 2 and params.phase2_exemplar != "top_q_mean":
+        bests = [h[first_best(f[h])] for h in state.halves]  # each half's best
+        if params.phase2_exemplar == "other_best":
+            return X[[bests[1], bests[0]]]
+        a = X[bests].mean(axis=0)
+        return np.stack([a, a])
+    return phase_attractors_reference(params, state, current)
+
+
+def phase_attractors_reference(params: Params, state: State, current: int) -> np.ndarray:
+    """The readable numpy ``phase_attractors``."""
     X, f = state.X, state.fitness
     if current == 1:  # the mean of each half: CSO run in each half separately
         return np.stack([X[h].mean(axis=0) for h in state.halves])

@@ -1,4 +1,4 @@
-"""The compiled LL-PSO generation (algorithms/llso_kernel.py) against the numpy reference.
+"""The compiled LL-PSO generation (algorithms/swarm_kernel.py) against the numpy reference.
 
 Bit for bit: ``llso.learn`` (compiled) and ``llso.learn_reference`` (numpy) must return the
 same members, velocities and positions from generators in the same state, and leave them in
@@ -16,7 +16,13 @@ import pytest
 
 from uavbench.algorithms import llso
 from uavbench.algorithms.base import stable_order
-from uavbench.algorithms.llso_kernel import absorb, np_maximum, np_minimum, uniforms
+from uavbench.algorithms.swarm_kernel import (
+    absorb,
+    clip_ordered,
+    np_maximum,
+    np_minimum,
+    uniforms,
+)
 
 SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
 
@@ -72,6 +78,8 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
     X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
     V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
     lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
+    if seed % 2:  # a NaN bound: the exact scalar clip
+        (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
     state = llso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
                        best_x=X[0], records=np.ones(3))
     params = llso.Params(population_size=n, level_pool=(nl,))
@@ -109,3 +117,12 @@ def test_uniforms_are_the_fresh_draws() -> None:
         expected = np.stack([b.random(shape[1:]) for _ in range(shape[0])])
         assert _same(got, expected)
     assert a.bit_generator.state == b.bit_generator.state
+
+
+def test_ordered_clip_matches_numpy_for_bounds_without_nan() -> None:
+    finite = [v for v in SPECIAL if not np.isnan(v)]
+    for x, lo, hi in itertools.product(SPECIAL, finite, finite):
+        expected = np.minimum(np.maximum(np.full(16, x), np.full(16, lo)), np.full(16, hi))[0]
+        got = clip_ordered(x, lo, hi)
+        assert (np.isnan(got) and np.isnan(expected)) or \
+            (got == expected and np.signbit(got) == np.signbit(expected)), (x, lo, hi)

@@ -1,4 +1,4 @@
-"""The compiled TPCSO loser update (algorithms/tpcso_kernel.py) against the numpy reference.
+"""The compiled TPCSO loser update (algorithms/swarm_kernel.py) against the numpy reference.
 
 Bit for bit: ``tpcso.learn`` (compiled) and ``tpcso.learn_reference`` (numpy, through
 ``compete``) must return the same losers, velocities and positions from generators in the
@@ -70,9 +70,31 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
     X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
     V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
     lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
+    if seed % 2:  # a NaN bound: the exact scalar clip
+        (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
     state = tpcso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
                         best_x=X[0], halves=state.halves, initialised=True)
     params = tpcso.Params(population_size=n)
     with np.errstate(all="ignore"):
         for current in (1, 2, 3):
             _both(params, state, current, seed)
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("exemplar", ["mean_of_bests", "other_best", "top_q_mean"])
+def test_phase_attractors_equal_the_numpy_reference(seed: int, exemplar: str) -> None:
+    rng = np.random.default_rng(300 + seed)
+    n = int(rng.choice([4, 5, 9, 16, 17, 250, 500, 501, 1001]))
+    dim = int(rng.choice([1, 2, 3, 8, 30, 65]))
+    state = _swarm(rng, n, dim, ties=seed % 3 == 0, infs=seed % 2 == 0)
+    X = state.X * np.exp(rng.normal(size=state.X.shape) * 8)  # magnitudes far apart
+    X[rng.random(X.shape) < 0.05] = -0.0
+    if seed % 4 == 1:
+        X[:, 0] = -0.0                                        # a column of -0: the sum is +0
+    fitness = np.full(n, np.inf) if seed == 5 else state.fitness  # all infeasible: row order
+    state = tpcso.State(lower=state.lower, upper=state.upper, X=X, V=state.V, fitness=fitness,
+                        best_x=X[1], halves=state.halves, initialised=True)
+    params = tpcso.Params(population_size=n, phase2_exemplar=exemplar, top_q=min(3, n // 2))
+    for current in (1, 2, 3):
+        assert _same(tpcso.phase_attractors(params, state, current),
+                     tpcso.phase_attractors_reference(params, state, current))

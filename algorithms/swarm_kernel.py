@@ -1,0 +1,189 @@
+"""LL-PSO's and TPCSO's generations (``algorithms/llso.py``, ``algorithms/tpcso.py``) as
+compiled passes over the particles that learn.
+
+Both move a particle towards two exemplars with one rule, ``learn_row``: v <- r1 o v +
+r2 o (x_1 - x) + phi r3 o (x_2 - x), x <- clip(x + v) (docs/fidelity.md §L2, §T2). LL-PSO's
+``level_move`` maps the six raw exemplar draws to ranks (``llso.exemplar_ranks``, §L2
+step 3) and moves levels NL..2 (step 4); TPCSO's ``pair_move`` pairs the permuted members of
+each half (``tpcso.compete``: the first of a pair loses only on a strictly larger cost,
+CSO_original.m) and moves each loser towards its winner and its half's attractor (§T3);
+``half_means`` is its phase-1 attractor. Each replaces a dozen swarm-wide numpy calls and
+their temporaries of ``llso.learn_reference`` / ``tpcso.learn_reference``. One module for
+both: numba's cache is keyed on the file of the compiled function, so a kernel that calls
+``learn_row`` from another file could keep a stale copy of it.
+
+Bit-identical to the numpy code: the same float operations in the same order (numpy's
+``w * R1 * v + R2 * (x1 - x) + phi * R3 * (x2 - x)`` is ``((w r1) v + r2 (x1 - x))
++ (phi r3)(x2 - x)``, no fused multiply-add), and numpy's clip ``np.minimum(np.maximum(x,
+lo), hi)`` as numpy's SIMD loops compute it: a NaN operand propagates, a tie (+0 against -0)
+returns the second operand (``clip_ordered``, or ``np_maximum``/``np_minimum`` where a bound
+is NaN). The random numbers are drawn by the caller, in numpy. Tested bit for bit against
+the numpy references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def np_maximum(a: float, b: float) -> float:
+    """np.maximum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
+    if a != a:
+        return a
+    return a if a > b else b
+
+
+@njit(cache=True)
+def np_minimum(a: float, b: float) -> float:
+    """np.minimum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
+    if a != a:
+        return a
+    return a if a < b else b
+
+
+@njit(cache=True)
+def clip_ordered(x: float, lo: float, hi: float) -> float:
+    """np.minimum(np.maximum(x, lo), hi) where lo and hi are not NaN (a NaN x stays NaN, a tie
+    gives the bound), as selects the compiler can vectorise."""
+    y = lo if lo >= x else x
+    return hi if hi <= y else y
+
+
+@njit(cache=True)
+def has_nan(a) -> bool:
+    """Whether the 1-D array ``a`` holds a NaN (a NaN bound needs the exact clip)."""
+    for value in a:
+        if value != value:
+            return True
+    return False
+
+
+@njit(cache=True)
+def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, exact, Vn, Xn):
+    """Row j of (Vn, Xn): particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2).
+
+    v <- (w r1) o v + r2 o (x_e1 - x) + (phi r3) o (x_e2 - x); x <- clip(x + v, lower, upper);
+    ``exact``: the bounds hold a NaN (``has_nan``), clip with the scalar numpy rules.
+    """
+    for d in range(X.shape[1]):
+        x = X[i, d]
+        v = (w * R[0, j, d]) * V[i, d] + R[1, j, d] * (E1[e1, d] - x)
+        v = v + (phi * R[2, j, d]) * (E2[e2, d] - x)
+        Vn[j, d] = v
+        if exact:
+            Xn[j, d] = np_minimum(np_maximum(x + v, lower[d]), upper[d])
+        else:
+            Xn[j, d] = clip_ordered(x + v, lower[d], upper[d])
+
+
+@njit(cache=True)
+def exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2):
+    """``llso.exemplar_ranks`` for the j-th learner (rank size + j): its (k1, k2)."""
+    level = min((size + j) // size, nl - 1) + 1
+    if level == 2:  # two distinct members of L_1, the lower rank first
+        b = q2[j] + (1 if q2[j] >= q1[j] else 0)
+        return min(q1[j], b), max(q1[j], b)
+    # two distinct better levels a < b, one of the LS members of each
+    b = l2[j] + (1 if l2[j] >= l1[j] else 0)
+    return min(l1[j], b) * size + m1[j], max(l1[j], b) * size + m2[j]
+
+
+@njit(cache=True)
+def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper):
+    """Levels NL..2 of one generation (docs/fidelity.md §L2-§L3): (members, Vn, Xn).
+
+    ``order`` is the stable ascending order of the costs, LS = ``size``; q1..m2 are the raw
+    draws of ``llso.exemplar_ranks`` and R the (3, N - LS, D) matrices r1, r2, r3.
+    """
+    n, dim = X.shape
+    m = n - size
+    members = np.empty(m, dtype=np.int64)
+    Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
+    exact = has_nan(lower) or has_nan(upper)
+    for j in range(m):
+        k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
+        i = order[size + j]
+        members[j] = i
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, exact,
+                  Vn, Xn)
+    return members, Vn, Xn
+
+
+@njit(cache=True)
+def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, exact, losers, Vn, Xn):
+    """The pairs of half k (``tpcso.compete``), written from row ``start``; rows written."""
+    m = perm.shape[0] // 2
+    for p in range(m):
+        first, second = perm[p], perm[m + p]
+        first_loses = fitness[first] > fitness[second]
+        winner, loser = (second, first) if first_loses else (first, second)
+        j = start + p
+        losers[j] = loser
+        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, exact, Vn, Xn)
+    return m
+
+
+@njit(cache=True)
+def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
+    """Both halves' losers, half 1's pairs first: (losers, Vn, Xn).
+
+    ``perm0``/``perm1`` are the halves' permuted members, ``A`` the (2, D) attractors and R
+    the (3, M, D) matrices r1, r2, r3 (M the number of pairs).
+    """
+    m = perm0.shape[0] // 2 + perm1.shape[0] // 2
+    dim = X.shape[1]
+    losers = np.empty(m, dtype=np.int64)
+    Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
+    exact = has_nan(lower) or has_nan(upper)
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, exact, losers, Vn, Xn)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, exact, losers, Vn, Xn)
+    return losers, Vn, Xn
+
+
+@njit(cache=True)
+def half_means(X, first, second):
+    """(2, D): the mean of X's rows ``first`` and of its rows ``second`` (TPCSO phase 1, §T3).
+
+    ``X[h].mean(axis=0)`` for D >= 2: numpy adds the rows in turn to a zero start and divides
+    by the count (for D = 1 it sums pairwise, so ``tpcso`` keeps numpy there).
+    """
+    dim = X.shape[1]
+    A = np.zeros((2, dim))
+    for k, rows in enumerate((first, second)):
+        for r in range(rows.shape[0]):
+            for d in range(dim):
+                A[k, d] = A[k, d] + X[rows[r], d]
+        for d in range(dim):
+            A[k, d] = A[k, d] / rows.shape[0]
+    return A
+
+
+@njit(cache=True)
+def absorb(X, V, J, rows, Xr, Vr, Jr):
+    """Copies of (X, V, J) with rows ``rows`` replaced by (Xr, Vr, Jr) (the tell's scatter)."""
+    P, Q, F = X.copy(), V.copy(), J.copy()
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        for d in range(X.shape[1]):
+            P[i, d] = Xr[j, d]
+            Q[i, d] = Vr[j, d]
+        F[i] = Jr[j]
+    return P, Q, F
+
+
+_SCRATCH = threading.local()
+
+
+def uniforms(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """``rng.random(shape)`` drawn into a reused buffer: the same numbers as a fresh array,
+    without its allocation; valid until the next call in this thread."""
+    count = math.prod(shape)
+    buffer = getattr(_SCRATCH, "buffer", None)
+    if buffer is None or buffer.shape[0] < count:
+        buffer = _SCRATCH.buffer = np.empty(count)
+    return rng.random(out=buffer[:count].reshape(shape))
