@@ -9,6 +9,11 @@ import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
 
+# OpenBLAS runs dgemv on one thread below m n = 2304 * GEMM_MULTITHREAD_THRESHOLD (4): the
+# compiled steps stay there, where numpy's BLAS and numba's (scipy's) cannot split the sums
+# differently for different thread counts
+_ONE_THREAD_GEMV = 2304 * 4
+
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
                      iterations: int = 25, start: np.ndarray | None = None,
@@ -22,11 +27,11 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     points' spread (docs/fidelity.md §F2).
 
     The steps run compiled (``fermat_weber_kernel.weiszfeld``, bit-identical to
-    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` and a (D,)
-    start; any other layout takes the reference.
+    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` of fewer
+    than 9216 numbers and a (D,) start; anything else takes the reference.
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
-    if not (P.flags.c_contiguous and eta.flags.c_contiguous) or (
+    if not (P.flags.c_contiguous and eta.flags.c_contiguous and P.size < _ONE_THREAD_GEMV) or (
             start is not None and np.shape(start) != (P.shape[1],)):
         return geometric_median_reference(points, weights, iterations, start, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)

@@ -192,3 +192,33 @@ def centroid(P, eta):
     for k in range(F.size):
         F[k] = F[k] / total
     return F
+
+
+@njit(cache=True)
+def stable_head(J, p):
+    """``np.argsort(J, kind="stable")[:p]`` (eq. 11a, docs/fidelity.md §F10) without sorting J.
+
+    A stable ascending order is unique, so keeping the p first rows by insertion gives the
+    same indices: row i enters when it is strictly below the p-th kept row and goes after
+    every kept row of equal cost. Returns an empty array when J holds a NaN (numpy sorts
+    NaN last; the caller then sorts).
+    """
+    for i in range(J.size):
+        if np.isnan(J[i]):
+            return np.empty(0, np.int64)
+    head = np.empty(min(p, J.size), np.int64)
+    kept = 0
+    for i in range(J.size):
+        v = J[i]
+        if kept == head.size:
+            if not v < J[head[kept - 1]]:
+                continue
+            j = kept - 1  # the last kept row drops out
+        else:
+            j = kept
+            kept += 1
+        while j > 0 and J[head[j - 1]] > v:
+            head[j] = head[j - 1]
+            j -= 1
+        head[j] = i
+    return head

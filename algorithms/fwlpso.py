@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavbench.algorithms import pso
+from uavbench.algorithms import fermat_weber_kernel, pso
 from uavbench.algorithms.base import Algorithm, evolve, stable_order
 from uavbench.algorithms.fermat_weber import geometric_median
 from uavbench.checks import check_choice, check_positive_int
@@ -59,7 +59,10 @@ def fermat_weber_attractor(params: Params, state: State,
                            previous: np.ndarray | None) -> np.ndarray:
     """Eqs. (11) and (13)-(14): the elite pool and its Fermat-Weber location F."""
     # elite pool: the p best personal bests by a stable ascending sort, eq. (11)
-    order = stable_order(state.Jp)[: params.elite_count]
+    # (compiled: the sort's first p rows by insertion, the same indices; NaN costs: the sort)
+    order = fermat_weber_kernel.stable_head(state.Jp, params.elite_count)
+    if order.size == 0:
+        order = stable_order(state.Jp)[: params.elite_count]
     if params.elite_pool == "finite" and np.isfinite(state.Jp[order[0]]):
         order = order[np.isfinite(state.Jp[order])]
     elites = state.Xp[order]

@@ -46,9 +46,10 @@ def test_vector_sum_equals_numpy_pairwise_sum():
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
 def test_weighted_point_sum_equals_matmul(dim):
-    # numpy's (p,) @ (p, D) goes to BLAS (dgemv; ddot when D == 1), numba's np.dot too
+    # numpy's (p,) @ (p, D) goes to BLAS (dgemv; ddot when D == 1), numba's np.dot too;
+    # the sizes geometric_median compiles (p D < 9216, one BLAS thread)
     rng = np.random.default_rng(dim)
-    for p in [*range(1, 41), 64, 127, 128, 129, 300, 500]:
+    for p in [q for q in (*range(1, 41), 64, 127, 128, 129, 140, 300, 500) if q * dim < 9216]:
         P, w = _points(rng, p, dim), rng.uniform(0.0, 1.0, size=p)
         out = np.empty(dim)
         kernel.weighted_point_sum(w, P, out)
@@ -108,3 +109,24 @@ def test_other_layouts_take_the_reference():
     # a start numpy broadcasts against the points
     assert _same(geometric_median(P, start=np.zeros(1)),
                  geometric_median_reference(P, start=np.zeros(1)))
+
+
+def test_stable_head_equals_the_stable_sort():
+    # eq. (11a): FWL-PSO's elite pool, ties (all-inf too) in index order
+    rng = np.random.default_rng(5)
+    for trial in range(3000):
+        n = int(rng.integers(1, 600))
+        J = rng.normal(size=n)
+        if trial % 4 == 1:
+            J = np.round(J * 2)  # many ties
+        if trial % 4 == 2:
+            J[rng.random(n) < 0.5] = np.inf
+        if trial % 4 == 3:
+            J[rng.random(n) < 0.3] = rng.choice([0.0, -0.0, np.inf, -np.inf])
+        if trial % 50 == 0:
+            J[:] = np.inf
+        p = int(rng.integers(1, n + 1)) if trial % 2 else min(25, n)
+        head = kernel.stable_head(J, p)
+        assert np.array_equal(head, np.argsort(J, kind="stable")[:p]), trial
+    J = np.array([1.0, np.nan, 0.0])
+    assert kernel.stable_head(J, 2).size == 0  # NaN: the caller sorts
