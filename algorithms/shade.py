@@ -26,6 +26,7 @@ improvement from +inf to a finite cost weighs more than any finite one (``improv
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,7 +91,7 @@ def progress(evaluations: int, iteration: int, max_evaluations: int | None,
 
 
 def round_half_up(x: float) -> int:
-    return int(np.floor(x + 0.5))
+    return math.floor(x + 0.5)
 
 
 def linear_size(n_init: int, n_min: int, spent: float) -> int:
@@ -107,12 +108,33 @@ def draw_slots(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
 
 
 def sample_cr(rng: np.random.Generator, mean: np.ndarray, terminal: np.ndarray) -> np.ndarray:
+    """``sample_cr_reference``, the clip and the terminal entries in one compiled pass."""
+    from uavbench.algorithms.shade_kernel import cross_rates  # numba loads on first use
+
+    return cross_rates(rng.normal(mean, CROSS_SPREAD), terminal)
+
+
+def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
+                        terminal: np.ndarray) -> np.ndarray:
     """SHADE: CR_i = randn(M_CR,r, 0.1) clipped to [0, 1]; 0 where M_CR,r is terminal (L-SHADE)."""
     cr = np.clip(rng.normal(mean, CROSS_SPREAD), 0.0, 1.0)
     return np.where(terminal, 0.0, cr)
 
 
 def sample_f(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
+    """``sample_f_reference`` with each round of draws placed by one compiled pass
+    (``shade_kernel.place_scales``): the same draws, of the same sizes, in the same order."""
+    from uavbench.algorithms.shade_kernel import place_scales  # numba loads on first use
+
+    F = np.empty(mean.shape[0])
+    redo = place_scales(F, mean, np.arange(mean.shape[0]), rng.standard_cauchy(mean.shape),
+                        SCALE_SPREAD)
+    while redo.size:  # only the few non-positive draws, redrawn together
+        redo = place_scales(F, mean, redo, rng.standard_cauchy(redo.size), SCALE_SPREAD)
+    return F
+
+
+def sample_f_reference(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
     """SHADE: F_i = randc(M_F,r, 0.1); redrawn while F_i <= 0, truncated to 1 if F_i > 1."""
     F = mean + SCALE_SPREAD * rng.standard_cauchy(mean.shape)
     bad = F <= 0.0
@@ -156,6 +178,11 @@ def pbest_draws(rng: np.random.Generator, fitness: np.ndarray,
     return stable_order(fitness), rng.random(n), np.minimum(count, n)
 
 
+def pbest_count(n: int, p: float) -> int:
+    """``pbest_draws``' count for one scalar p: round(N p), at least 2, at most N."""
+    return min(max(2, math.floor(n * p + 0.5)), n)
+
+
 def draw_pbest(rng: np.random.Generator, fitness: np.ndarray, p: float | np.ndarray) -> np.ndarray:
     """SHADE: x_pbest uniform among the round(N p) best (at least 2), per individual."""
     order, picks, count = pbest_draws(rng, fitness, p)
@@ -183,12 +210,13 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
     from uavbench.algorithms.shade_kernel import trial_kernel  # numba loads on first use
 
     X, n = state.X, state.X.shape[0]
-    order, picks, count = pbest_draws(rng, state.fitness, p)
+    picks = rng.random(n)  # x_pbest: uniform among the pbest_count best (draw_pbest)
     draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
     # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
     rand, jrand = rng.random((n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
-    return trial_kernel(X, state.archive, order, picks, int(count), draw1, draw2, F, Fw, CR,
-                        rand, jrand, state.lower, state.upper)
+    return trial_kernel(X, state.archive, stable_order(state.fitness), picks,
+                        pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand, state.lower,
+                        state.upper)
 
 
 def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,

@@ -76,6 +76,38 @@ def pairwise_sum(a):
     return 0.0 + _pairwise(a, 0, a.shape[0])
 
 
+# ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
+
+
+@njit(cache=True)
+def cross_rates(draws, terminal):
+    """``shade.sample_cr_reference`` after its normal draws: clipped to [0, 1] as np.clip
+    (NaN and -0.0 kept), 0 where the memory entry is terminal (L-SHADE)."""
+    CR = np.empty(draws.shape[0])
+    for i in range(draws.shape[0]):
+        v = draws[i]
+        v = 0.0 if v < 0.0 else v
+        v = 1.0 if v > 1.0 else v
+        CR[i] = 0.0 if terminal[i] else v
+    return CR
+
+
+@njit(cache=True)
+def place_scales(F, mean, rows, draws, spread):
+    """F_i = M_F,r + spread draw at ``rows`` (SHADE randc), truncated to 1 as np.minimum
+    (NaN kept); returns the rows where F_i <= 0, to redraw."""
+    redo = np.empty(rows.shape[0], dtype=np.int64)
+    m = 0
+    for j in range(rows.shape[0]):
+        i = rows[j]
+        v = mean[i] + spread * draws[j]
+        F[i] = 1.0 if v > 1.0 else v
+        if v <= 0.0:
+            redo[m] = i
+            m += 1
+    return redo[:m]
+
+
 # ---- ask: current-to-pbest/1 with the archive, midpoint repair, binomial crossover -----------
 
 
@@ -173,36 +205,40 @@ def smallest(values, count):
 
 
 @njit(cache=True)
+def _heads(values, count):
+    """``smallest`` when it keeps fewer than all, else every index (nothing deleted)."""
+    if count < values.shape[0]:
+        return smallest(values, count)
+    return np.arange(values.shape[0])
+
+
+@njit(cache=True)
 def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal, k, averaged,
                 n_next, archive_rate):
     """``shade.tell_generation_reference`` after the first generation, but the best and
     the slot's advance: (X, J, archive, M_F, M_CR, terminal, success count).
 
-    ``n_next``: N_{G+1} from the LPSR schedule (at least N_min).
+    ``n_next``: N_{G+1} from the LPSR schedule (at least N_min). Each kept row is copied
+    once, straight to its place in the next population or archive.
     """
     n, dim = X.shape
     # selection: u replaces x if f(u) <= f(x); a strict improvement is a success
     replaced, success = f_new <= fitness, f_new < fitness
-    s = success.sum()
-    P, J = np.empty((n, dim)), np.empty(n)
-    grown = np.empty((archive.shape[0] + s, dim))  # A u the parents beaten strictly
-    grown[:archive.shape[0]] = archive
-    row = archive.shape[0]
-    for i in range(n):
-        P[i] = U[i] if replaced[i] else X[i]
-        J[i] = f_new[i] if replaced[i] else fitness[i]
-        if success[i]:
-            grown[row] = X[i]
-            row += 1
-    if s > 0:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
-        M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F[success], CR[success],
-                                             _weights(fitness[success], f_new[success]),
+    J = np.where(replaced, f_new, fitness)
+    beaten = np.flatnonzero(success)  # the parents beaten strictly join the archive
+    if beaten.size:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
+        M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F[beaten], CR[beaten],
+                                             _weights(fitness[beaten], f_new[beaten]),
                                              averaged)
-    # LPSR: keep the N_{G+1} best in their order; then |A| <= round(r_arc N_{G+1})
-    if n_next < n:
-        keep = smallest(J, n_next)
-        P, J = P[keep], J[keep]
-    capacity = int(math.floor(archive_rate * P.shape[0] + 0.5))
-    if grown.shape[0] > capacity:  # random deletion: the smallest keys, in order (SHADE)
-        grown = grown[smallest(keys[:grown.shape[0]], capacity)]
-    return P, J, grown, M_F, M_CR, terminal, s
+    # LPSR: keep the N_{G+1} best in their order
+    rows = _heads(J, n_next)
+    P = np.empty((rows.shape[0], dim))
+    for j in range(rows.shape[0]):
+        P[j] = U[rows[j]] if replaced[rows[j]] else X[rows[j]]
+    # |A| <= round(r_arc N_{G+1}): random deletion, the smallest keys in order (SHADE)
+    size = archive.shape[0]
+    kept = _heads(keys[:size + beaten.shape[0]], int(math.floor(archive_rate * P.shape[0] + 0.5)))
+    A = np.empty((kept.shape[0], dim))
+    for j in range(kept.shape[0]):
+        A[j] = archive[kept[j]] if kept[j] < size else X[beaten[kept[j] - size]]
+    return P, J[rows], A, M_F, M_CR, terminal, beaten.shape[0]

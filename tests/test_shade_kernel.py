@@ -78,6 +78,36 @@ def test_smallest_is_the_head_of_the_stable_order():
         assert _same(smallest(a, count), np.sort(stable_order(a)[:count]))
 
 
+@pytest.mark.parametrize("seed", range(30))
+def test_compiled_sampling_equals_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 600))
+    # means near 0 force many redraws of F; CR draws far outside [0, 1] are clipped
+    mean = rng.random(n) * [1.0, 0.05, 0.0, 3.0][seed % 4]
+    terminal = rng.random(n) < 0.3
+    for fast, slow in ((shade.sample_f, shade.sample_f_reference),
+                       (lambda g, m: shade.sample_cr(g, m, terminal),
+                        lambda g, m: shade.sample_cr_reference(g, m, terminal))):
+        a, b = np.random.default_rng(seed + 7), np.random.default_rng(seed + 7)
+        assert _same(fast(a, mean), slow(b, mean))
+        assert a.random() == b.random()  # the same draws consumed
+
+
+def test_compiled_cross_rates_clip_as_numpy():
+    from uavbench.algorithms.shade_kernel import cross_rates
+
+    z = np.array([-0.0, 0.0, np.nan, -1.0, 2.0, 0.5, 1.0, np.inf, -np.inf])
+    for terminal in (np.zeros(9, dtype=bool), np.arange(9) % 2 == 0):
+        assert _same(cross_rates(z, terminal), np.where(terminal, 0.0, np.clip(z, 0.0, 1.0)))
+
+
+def test_pbest_count_equals_the_array_form():
+    for n in range(1, 700, 7):
+        for p in (0.0, 0.11, 0.125, 0.25, 0.1875, 0.5, 1.0, 0.0045):
+            count = np.minimum(np.maximum(2, np.floor(n * np.asarray(p) + 0.5)).astype(int), n)
+            assert shade.pbest_count(n, p) == count
+
+
 @pytest.mark.parametrize("seed", range(40))
 def test_compiled_trials_equal_the_reference(seed):
     rng = np.random.default_rng(seed)
