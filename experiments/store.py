@@ -37,6 +37,8 @@ from importlib import metadata
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import yaml
 
 from uavbench.experiments.schema import CURVE_COLUMNS
@@ -297,15 +299,15 @@ def collect(experiment_dir: Path, write: bool = True,
             continue
         rows.append(row)
         if curve is not None:
-            curves.append(curve)
+            curves.append((row, curve))
     runs = pd.DataFrame(rows)
     runs, superseded = _latest(runs)
     if superseded:
         report(f"{experiment_dir}: left out {superseded} superseded run(s): the same config "
                f"computed by older code or data (kept on disk)")
         kept = set(runs["run_key"])
-        curves = [c for c in curves if c["run_key"].iloc[0] in kept] if curves else curves
-    curves_df = (pd.concat(curves, ignore_index=True) if curves
+        curves = [(row, curve) for row, curve in curves if row["run_key"] in kept]
+    curves_df = (_curves_frame(curves) if curves
                  else pd.DataFrame(columns=list(CURVE_COLUMNS)))
     if write and rows:
         atomic_parquet(runs, experiment_dir / "runs.parquet")
@@ -334,7 +336,7 @@ def _latest(runs: pd.DataFrame) -> tuple[pd.DataFrame, int]:
     return kept.reset_index(drop=True), len(runs) - len(kept)
 
 
-def _read_curve(directory: Path, row: dict) -> pd.DataFrame | None:
+def _read_curve(directory: Path, row: dict) -> pa.Table | None:
     if not isinstance(row, dict) or "run_key" not in row:
         raise ValueError(f"{SUMMARY} has no run_key")
     if not directory.name.endswith(f"__{row['run_key']}"):
@@ -342,10 +344,28 @@ def _read_curve(directory: Path, row: dict) -> pd.DataFrame | None:
     curve_file = directory / "curve.parquet"
     if not curve_file.is_file():
         return None
-    curve = pd.read_parquet(curve_file)
-    for column in ("run_key", "experiment", "algorithm", "problem", "seed", "variant"):
-        curve[column] = row.get(column)
-    return curve
+    try:
+        return pq.read_table(curve_file)
+    except pa.ArrowException as error:
+        raise ValueError(f"curve.parquet: {error}") from error
+
+
+CURVE_IDS = ("run_key", "experiment", "algorithm", "problem", "seed", "variant")
+
+
+def _curves_frame(curves: list[tuple[dict, pa.Table]]) -> pd.DataFrame:
+    """One table of every run's curve, each row labelled with its run's identifiers.
+
+    One concatenation, then each identifier repeated over its run's rows: the frame that
+    labelling each curve and concatenating the frames gave, at a fraction of the cost.
+    """
+    frame = pa.concat_tables([curve for _, curve in curves], promote_options="default") \
+        .to_pandas()
+    lengths = [curve.num_rows for _, curve in curves]
+    for column in CURVE_IDS:
+        values = pd.Series([row.get(column) for row, _ in curves])
+        frame[column] = values.repeat(lengths).reset_index(drop=True)
+    return frame
 
 
 def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:
