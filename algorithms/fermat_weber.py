@@ -5,6 +5,8 @@ Weiszfeld, Tohoku Math. J. 43 (1937) 355-386; used by FWL-PSO (Nguyen, Kwok, Ha,
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
@@ -32,12 +34,29 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
     if not (P.flags.c_contiguous and eta.flags.c_contiguous and P.size < _ONE_THREAD_GEMV) or (
-            start is not None and np.shape(start) != (P.shape[1],)):
+            start is not None and np.shape(start) != (P.shape[1],)) or not _kernel_agrees():
         return geometric_median_reference(points, weights, iterations, start, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
     F = kernel.centroid(P, eta) if start is None else np.array(start, dtype=np.float64)
     hit = kernel.weiszfeld(P, eta, F, iterations, float(tol))
     return F if hit < 0 else P[hit].copy()  # eq. (14), second branch: that point
+
+
+@cache
+def _kernel_agrees() -> bool:
+    """Whether this machine's numpy sums as the kernel does (einsum's lanes, the pairwise
+    sum, the BLAS behind ``@``): probed once on fixed random data; False keeps the reference
+    (a numpy built for another baseline, e.g. with FMA, would sum einsum's rows otherwise)."""
+    rng = np.random.default_rng(1937)
+    for p, dim in ((1, 1), (9, 1), (7, 3), (25, 30), (40, 64), (130, 9)):
+        P, F, w = rng.normal(size=(p, dim)), rng.normal(size=dim), rng.uniform(size=p)
+        diff, d, out = P - F, np.empty(p), np.empty(dim)
+        kernel.row_square_norms(P, F, d)
+        kernel.weighted_point_sum(w, P, out)
+        if not (np.array_equal(d, np.einsum("ij,ij->i", diff, diff))
+                and np.array_equal(out, w @ P) and kernel.vector_sum(w) == w.sum()):
+            return False
+    return True
 
 
 def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,

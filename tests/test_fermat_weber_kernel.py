@@ -12,7 +12,16 @@ import numpy as np
 import pytest
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
-from uavbench.algorithms.fermat_weber import geometric_median, geometric_median_reference
+from uavbench.algorithms.fermat_weber import (
+    _kernel_agrees,
+    geometric_median,
+    geometric_median_reference,
+)
+
+
+def test_this_machine_takes_the_compiled_steps():
+    # the probe geometric_median runs before it compiles; False would mean the reference
+    assert _kernel_agrees()
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
