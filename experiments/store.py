@@ -43,6 +43,10 @@ import yaml
 
 from uavbench.experiments.schema import CURVE_COLUMNS
 
+# libyaml's emitter where PyYAML has it (a third of the pure-Python one's time): the same
+# safe representer, so the same document
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
 SUMMARY = "summary.json"
 MANIFEST = "manifest.json"
 TMP_PREFIX = ".tmp-"
@@ -138,7 +142,7 @@ def write_run(directory: Path, spec: dict, fill: Callable[[Path], dict],
         row = fill(tmp)
         row = {"run_key": run_key(spec), "config_key": config_key(spec), **row,
                **provenance(spec)}
-        (tmp / "config.yaml").write_text(yaml.safe_dump(spec, sort_keys=True))
+        (tmp / "config.yaml").write_text(yaml.dump(spec, Dumper=SAFE_DUMPER, sort_keys=True))
         (tmp / SUMMARY).write_text(json.dumps(row, indent=1, default=str))
         write_manifest(tmp)
         apply_umask(tmp)
