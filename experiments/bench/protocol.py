@@ -330,12 +330,15 @@ def pool() -> None:
           f"{os.getloadavg()[0]:.1f}")
 
 
+PROTOCOL_JOBS = 2  # the protocol's workers (configs/config.yaml's default n_jobs)
+
+
 def protocol(data_dir: str | None) -> None:
     import pandas as pd
 
     with tempfile.TemporaryDirectory() as tmp:
         args = [sys.executable, "-m", "uavbench.experiments.sweep", "experiment=table2",
-                f"results_dir={tmp}", "progress=false"]
+                f"results_dir={tmp}", "progress=false", f"n_jobs={PROTOCOL_JOBS}"]
         if data_dir:
             args.append(f"data_dir={data_dir}")
         t0 = time.perf_counter()
@@ -343,9 +346,17 @@ def protocol(data_dir: str | None) -> None:
         wall = time.perf_counter() - t0
         runs = pd.read_parquet(Path(tmp) / "table2" / "runs.parquet")
     parent = out.strip().splitlines()[-1].rsplit("memory of this process", 1)[-1]
+    workers = PROTOCOL_JOBS
+    in_runs = runs["wall_time"].sum() / workers
     print(f"   table2 protocol ({len(runs)} runs: 8 algorithms x 4 scenarios x 50 seeds, N = 500,"
           f" T = 150): {wall:.1f} s wall on {os.cpu_count()} cores; peak resident memory of a "
           f"run's worker {runs['peak_rss_mb'].max():.0f} MB, of the sweep process{parent}")
+    print(f"   of which inside the runs (sum of run wall times / {workers} workers): "
+          f"{in_runs:.1f} s ({in_runs / wall:.0%}); planning, store, start-up and collecting: "
+          f"{wall - in_runs:.1f} s")
+    means = runs.groupby("algorithm")["wall_time"].mean().sort_values()
+    print("   mean run wall time: " + ", ".join(f"{key} {1000 * t:.0f} ms"
+                                                 for key, t in means.items()))
 
 
 if __name__ == "__main__":
