@@ -16,6 +16,7 @@ uniformly.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,13 +85,11 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     # crossover: nc / 2 roulette-selected couples, two children each
     parents = select(params, state.fitness, state.worst, 2 * (nc // 2), rng)
     alpha = rng.uniform(-params.extra_range, 1.0 + params.extra_range, size=(nc // 2, dim))
-    children = blend_crossover(state.X[parents[0::2]], state.X[parents[1::2]], alpha)
     # mutation: nm parents drawn uniformly, ceil(mu D) genes each get sigma_j N(0, 1)
-    sigma = params.mutation_step * (state.upper - state.lower)
-    mutants = gaussian_mutation(state.X[rng.integers(0, n, size=nm)],
-                                int(np.ceil(params.mutation_rate * dim)), sigma, rng)
-    offspring = np.concatenate([children, mutants])
-    return state, clip_to_box(offspring, state.lower, state.upper)
+    mutant_of = rng.integers(0, n, size=nm)
+    keys, normals = mutation_draws(rng, nm, dim, int(np.ceil(params.mutation_rate * dim)))
+    return state, offspring(state.X, parents, alpha, mutant_of, keys, normals,
+                            params.mutation_step, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -101,19 +100,16 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                        worst=running_worst(-np.inf, fitness), best_x=X[order[0]],
                        best_f=float(fitness[order[0]]))
     # merge parents, children and mutants; stable sort; update WorstCost; truncate (YPEA101)
-    X_all = np.concatenate([state.X, X])
-    f_all = np.concatenate([state.fitness, fitness])
-    keep = stable_order(f_all)[: state.X.shape[0]]
-    return evolve(state, X=X_all[keep], fitness=f_all[keep],
-                   worst=running_worst(state.worst, f_all), iteration=state.iteration + 1,
-                   best_x=X_all[keep[0]], best_f=float(f_all[keep[0]]))
+    X_keep, f_keep, worst = truncate(state.X, state.fitness, X, fitness)
+    return evolve(state, X=X_keep, fitness=f_keep, worst=max(state.worst, worst),
+                   iteration=state.iteration + 1, best_x=X_keep[0], best_f=float(f_keep[0]))
 
 
 def offspring_counts(params: Params) -> tuple[int, int]:
     """(nc, nm) = (2 round(pc N / 2), round(pm N)), rounding halves away from zero (MATLAB)."""
     n = params.population_size
-    return (2 * int(np.floor(params.crossover_fraction * n / 2 + 0.5)),
-            int(np.floor(params.mutation_fraction * n + 0.5)))
+    return (2 * math.floor(params.crossover_fraction * n / 2 + 0.5),
+            math.floor(params.mutation_fraction * n + 0.5))
 
 
 def running_worst(worst: float, fitness: np.ndarray) -> float:
@@ -125,6 +121,12 @@ def running_worst(worst: float, fitness: np.ndarray) -> float:
 def roulette_weights(fitness: np.ndarray, worst: float, pressure: float) -> np.ndarray:
     """P_i ~ exp(-beta J_i / J_worst), 0 for J_i = inf; uniform where no weight is positive."""
     finite = np.isfinite(fitness)
+    all_finite = bool(finite.all())
+    if all_finite and np.isfinite(worst) and worst > 0:  # the masked path below, unmasked
+        weights = np.exp(-pressure * fitness / worst)
+        total = weights.sum()
+        if total > 0:
+            return weights / total
     weights = np.zeros(fitness.shape[0])
     if np.isfinite(worst) and worst > 0:
         weights[finite] = np.exp(-pressure * fitness[finite] / worst)
@@ -144,9 +146,22 @@ def select(params: Params, fitness: np.ndarray, worst: float, count: int,
         return np.argpartition(keys, params.tournament_size - 1, axis=1)[
             :, : params.tournament_size].min(axis=1)
     # roulette wheel: the first i with cumsum(P)_i >= r, r ~ U(0, 1]
-    c = np.cumsum(roulette_weights(fitness, worst, params.selection_pressure))
-    r = (1.0 - rng.random(count)) * c[-1]
-    return np.minimum(np.searchsorted(c, r, side="left"), n - 1)
+    return roulette_parents(roulette_weights(fitness, worst, params.selection_pressure),
+                            rng.random(count))
+
+
+def roulette_parents(P: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``roulette_parents_reference`` in one compiled pass (``ga_kernel.roulette_kernel``)."""
+    from uavbench.algorithms.ga_kernel import roulette_kernel  # numba loads on first use
+
+    return roulette_kernel(np.ascontiguousarray(P, dtype=np.float64),
+                           np.ascontiguousarray(r, dtype=np.float64))
+
+
+def roulette_parents_reference(P: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The first i with cumsum(P)_i >= (1 - r) sum(P), r ~ U[0, 1) (so 1 - r in (0, 1])."""
+    c = np.cumsum(P)
+    return np.minimum(np.searchsorted(c, (1.0 - r) * c[-1], side="left"), P.shape[0] - 1)
 
 
 def blend_crossover(x1: np.ndarray, x2: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -157,12 +172,78 @@ def blend_crossover(x1: np.ndarray, x2: np.ndarray, alpha: np.ndarray) -> np.nda
 def gaussian_mutation(X: np.ndarray, genes: int, sigma: np.ndarray,
                       rng: np.random.Generator) -> np.ndarray:
     """Add sigma_j N(0, 1) to ``genes`` distinct coordinates j of every row (YPEA101 Mutate)."""
-    m, dim = X.shape
-    chosen = np.argsort(rng.random((m, dim)), axis=1)[:, :genes]  # randsample(nVar, nmu)
+    keys, normals = mutation_draws(rng, X.shape[0], X.shape[1], genes)
+    return mutate(X, keys, normals, sigma)
+
+
+def mutation_draws(rng: np.random.Generator, m: int, dim: int,
+                   genes: int) -> tuple[np.ndarray, np.ndarray]:
+    """The mutation's randoms, in this order: sort keys (m, D), then N(0, 1) steps (m, genes)."""
+    return rng.random((m, dim)), rng.standard_normal((m, genes))
+
+
+def mutate(X: np.ndarray, keys: np.ndarray, normals: np.ndarray,
+           sigma: np.ndarray) -> np.ndarray:
+    """Row i plus sigma_j normals[i, g] at its g-th smallest key j (randsample(nVar, nmu))."""
+    m, genes = normals.shape
+    chosen = np.argsort(keys, axis=1)[:, :genes]
     step = np.zeros_like(X)
-    rows = np.arange(m)[:, None]
-    step[rows, chosen] = sigma[chosen] * rng.standard_normal((m, genes))
+    step[np.arange(m)[:, None], chosen] = sigma[chosen] * normals
     return X + step
+
+
+def offspring(X: np.ndarray, parents: np.ndarray, alpha: np.ndarray, mutant_of: np.ndarray,
+              keys: np.ndarray, normals: np.ndarray, mutation_step: float,
+              lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """``offspring_reference`` in one compiled pass (``ga_kernel.offspring_kernel``); where a
+    row's sort keys tie (argsort's order is then its own), the reference itself."""
+    from uavbench.algorithms.ga_kernel import offspring_kernel  # numba loads on first use
+
+    c = np.ascontiguousarray
+    out, tie = offspring_kernel(c(X), c(parents, dtype=np.int64), c(alpha),
+                                c(mutant_of, dtype=np.int64), c(keys), c(normals),
+                                float(mutation_step), c(lower), c(upper))
+    if tie:
+        return offspring_reference(X, parents, alpha, mutant_of, keys, normals,
+                                   mutation_step, lower, upper)
+    return out
+
+
+def offspring_reference(X: np.ndarray, parents: np.ndarray, alpha: np.ndarray,
+                        mutant_of: np.ndarray, keys: np.ndarray, normals: np.ndarray,
+                        mutation_step: float, lower: np.ndarray,
+                        upper: np.ndarray) -> np.ndarray:
+    """Children of the couples (parents[0::2], parents[1::2]) and mutants of X[mutant_of],
+    stacked and clipped to the box (the readable numpy generation of YPEA101)."""
+    children = blend_crossover(X[parents[0::2]], X[parents[1::2]], alpha)
+    sigma = mutation_step * (upper - lower)
+    mutants = mutate(X[mutant_of], keys, normals, sigma)
+    return clip_to_box(np.concatenate([children, mutants]), lower, upper)
+
+
+def truncate(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
+             f_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``truncate_reference`` in one compiled pass (``ga_kernel.truncate_kernel``) where the
+    population's costs are ascending (as ``tell`` keeps them), else the reference."""
+    from uavbench.algorithms.ga_kernel import is_ascending, truncate_kernel  # numba, lazily
+
+    c = np.ascontiguousarray
+    fitness, f_new = c(fitness, dtype=np.float64), c(f_new, dtype=np.float64)
+    if not is_ascending(fitness):
+        return truncate_reference(X, fitness, Y, f_new)
+    X_keep, f_keep, worst = truncate_kernel(c(X, dtype=np.float64), fitness,
+                                            c(Y, dtype=np.float64), f_new, np.argsort(f_new))
+    return X_keep, f_keep, float(worst)
+
+
+def truncate_reference(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
+                       f_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The first N of the stable order of the merged (X | Y), and the merge's worst finite
+    cost (-inf: none): (mu + lambda) truncation (YPEA101)."""
+    X_all = np.concatenate([X, Y])
+    f_all = np.concatenate([fitness, f_new])
+    keep = stable_order(f_all)[: X.shape[0]]
+    return X_all[keep], f_all[keep], running_worst(-np.inf, f_all)
 
 
 ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell)

@@ -1,0 +1,212 @@
+"""Compiled passes of the real-coded GA (``algorithms/ga.py``), one pass each, no temporaries.
+
+Each is tested bit for bit against the readable numpy reference it replaces
+(``ga.roulette_parents_reference``, ``ga.offspring_reference``, ``ga.truncate_reference``):
+the same float operations in the same order (``alpha x1 + (1 - alpha) x2`` as
+``(alpha x1) + ((1 - alpha) x2)``; ``np.minimum(np.maximum(y, lo), hi)`` as two selects
+that return the bound on a tie, -0.0 vs 0.0 included; ``np.cumsum`` is a sequential sum), and the random numbers drawn by the caller with numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def roulette_kernel(P, r):
+    """Parents of the roulette wheel: the first i with cumsum(P)_i >= (1 - r) cumsum(P)_-1.
+
+    ``np.minimum(np.searchsorted(c, v, side="left"), n - 1)`` with ``c = np.cumsum(P)`` and
+    ``v = (1 - r) c[-1]``: the leftmost i with c[i] >= v, found in a table of n equal-width
+    buckets of [0, c[-1]] (an exact bracket, then a short scan: one c entry per bucket on
+    average, whatever the weights, since the v are uniform).
+    """
+    n = P.shape[0]
+    c = np.empty(n)
+    c[0] = P[0]
+    for i in range(1, n):  # np.cumsum: a sequential sum
+        c[i] = c[i - 1] + P[i]
+    top = c[n - 1]
+    out = np.empty(r.shape[0], dtype=np.int64)
+    width = top / n
+    if not (width > 0 and width < np.inf):  # no buckets: a plain binary search
+        for k in range(r.shape[0]):
+            i = _lower_bound(c, (1.0 - r[k]) * top, 0, n)
+            out[k] = i if i < n - 1 else n - 1
+        return out
+    # first[b]: the leftmost i with c[i] >= b width (0 for b = 0), first[n] = n
+    first = np.empty(n + 1, dtype=np.int64)
+    first[0], first[n] = 0, n
+    i = 0
+    for b in range(1, n):
+        while i < n and c[i] < b * width:
+            i += 1
+        first[b] = i
+    for k in range(r.shape[0]):
+        v = (1.0 - r[k]) * top
+        # the bucket b with b width <= v < (b + 1) width (b = 0 below, n - 1 above)
+        b = int(v / width) if v / width < n else n - 1
+        b = b if b > 0 else 0
+        while b > 0 and b * width > v:
+            b -= 1
+        while b + 1 < n and (b + 1) * width <= v:
+            b += 1
+        # the answer lies in first[b] .. first[b + 1]: c[first[b] - 1] < v <= c[first[b + 1]]
+        i = _lower_bound(c, v, first[b], first[b + 1])
+        out[k] = i if i < n - 1 else n - 1
+    return out
+
+
+@njit(cache=True)
+def _lower_bound(c, v, lo, hi):
+    """The leftmost i in lo..hi with c[i] >= v (hi: none), for c ascending; a short scan
+    first, then bisection."""
+    for _ in range(4):
+        if lo >= hi or not c[lo] < v:
+            return lo
+        lo += 1
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if c[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def _clip(v, lo, hi):
+    """np.minimum(np.maximum(v, lo), hi) for one float: on a tie (-0.0 vs 0.0) numpy's
+    maximum and minimum return their second operand, the bound."""
+    v = v if v > lo else lo
+    return v if v < hi else hi
+
+
+@njit(cache=True)
+def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step, lower, upper):
+    """Blend-crossover children, then Gaussian mutants, clipped to the box: (offspring, tie).
+
+    Row k < h = len(alpha): alpha o x1 + (1 - alpha) o x2 (x1, x2 = X[parents[2k]],
+    X[parents[2k + 1]]); row h + k: alpha o x2 + (1 - alpha) o x1. Mutant m: X[mutant_of[m]]
+    plus sigma_j normals[m, g] at the coordinate j of its g-th smallest key (argsort order).
+    ``tie`` is True when a row's chosen keys are not strictly ordered (a tie with the
+    chosen ones): argsort's order is then the sort's own, and the caller redoes it in numpy.
+    """
+    h, dim = alpha.shape
+    m, genes = normals.shape
+    out = np.empty((2 * h + m, dim))
+    for k in range(h):  # blend crossover (YPEA101 UniformCrossover with alpha in [-g, 1+g])
+        p, q = parents[2 * k], parents[2 * k + 1]
+        for d in range(dim):
+            a = alpha[k, d]
+            out[k, d] = _clip(a * X[p, d] + (1.0 - a) * X[q, d], lower[d], upper[d])
+            out[h + k, d] = _clip(a * X[q, d] + (1.0 - a) * X[p, d], lower[d], upper[d])
+    step = np.empty(dim)
+    chosen = np.empty(genes, dtype=np.int64)  # the row's `genes` smallest keys, ascending
+    candidates = np.empty(dim, dtype=np.int64)
+    below = 3.0 * genes / dim  # keys are U[0, 1): ~3 genes candidates below, rarely < genes
+    tie = False
+    for i in range(m):  # Gaussian mutation of `genes` distinct coordinates (YPEA101 Mutate)
+        # the candidates: the keys below `below` if at least `genes` are, else all keys
+        count = 0
+        for d in range(dim):
+            candidates[count] = d
+            count += keys[i, d] < below
+        if count < genes:
+            for d in range(dim):
+                candidates[d] = d
+            count = dim
+        tie |= _smallest(keys[i], candidates[:count], chosen)
+        step[:] = 0.0
+        for g in range(genes):
+            j = chosen[g]
+            step[j] = (mutation_step * (upper[j] - lower[j])) * normals[i, g]
+        row = mutant_of[i]
+        for d in range(dim):
+            out[2 * h + i, d] = _clip(X[row, d] + step[d], lower[d], upper[d])
+    return out, tie
+
+
+@njit(cache=True)
+def _smallest(keys, candidates, chosen):
+    """chosen <- the candidates of the len(chosen) smallest keys, ascending (an insertion
+    pass); True when a key ties with one of them (argsort's order is then its own)."""
+    genes = chosen.shape[0]
+    tie = False
+    found = 0
+    for c in range(candidates.shape[0] if genes > 0 else 0):
+        d = candidates[c]
+        key = keys[d]
+        if found == genes:
+            last = keys[chosen[genes - 1]]
+            if key > last:
+                continue
+            if key == last:
+                tie = True
+                continue
+        else:
+            found += 1
+        pos = found - 1
+        while pos > 0 and keys[chosen[pos - 1]] > key:
+            chosen[pos] = chosen[pos - 1]
+            pos -= 1
+        if pos > 0 and keys[chosen[pos - 1]] == key:
+            tie = True
+        chosen[pos] = d
+    return tie
+
+
+@njit(cache=True)
+def truncate_kernel(X, fitness, Y, f_new, order):
+    """(mu + lambda) truncation: the first n of the stable order of (fitness | f_new).
+
+    ``fitness`` must be ascending (the sorted population) and ``order`` any ascending order
+    of ``f_new`` (numpy's unstable sort): its runs of equal finite costs are put back in
+    index order, which makes it the stable order; the stable order of the merge is then
+    the merge of the two, the parents first on ties (an infinite child is never kept).
+    Returns (X, fitness) of the n kept and the largest finite cost of both (-inf: none).
+    """
+    n, dim = X.shape
+    m = f_new.shape[0]
+    stable = order.copy()
+    start = 0
+    while start < m and f_new[stable[start]] < np.inf:  # each run of ties: by index
+        stop = start + 1
+        while stop < m and f_new[stable[stop]] == f_new[stable[start]]:
+            stop += 1
+        if stop - start > 1:
+            stable[start:stop] = np.sort(stable[start:stop])
+        start = stop
+    Xk, fk = np.empty((n, dim)), np.empty(n)
+    i = j = 0
+    for k in range(n):  # the merge, a parent first on ties (i < n: only n are taken)
+        if j < start and f_new[stable[j]] < fitness[i]:
+            fk[k] = f_new[stable[j]]
+            for d in range(dim):
+                Xk[k, d] = Y[stable[j], d]
+            j += 1
+        else:
+            fk[k] = fitness[i]
+            for d in range(dim):
+                Xk[k, d] = X[i, d]
+            i += 1
+    return Xk, fk, _finite_max(f_new, _finite_max(fitness, -np.inf))
+
+
+@njit(cache=True)
+def _finite_max(f, worst):
+    """max(worst, the largest finite f_i)."""
+    for k in range(f.shape[0]):
+        if f[k] > worst and f[k] < np.inf:
+            worst = f[k]
+    return worst
+
+
+@njit(cache=True)
+def is_ascending(f):
+    """True when no f[i + 1] < f[i] (the population's costs are sorted)."""
+    for i in range(f.shape[0] - 1):
+        if f[i + 1] < f[i]:
+            return False
+    return True
