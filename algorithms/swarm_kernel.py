@@ -16,9 +16,9 @@ Bit-identical to the numpy code: the same float operations in the same order (nu
 ``w * R1 * v + R2 * (x1 - x) + phi * R3 * (x2 - x)`` is ``((w r1) v + r2 (x1 - x))
 + (phi r3)(x2 - x)``, no fused multiply-add), and numpy's clip ``np.minimum(np.maximum(x,
 lo), hi)`` as numpy's SIMD loops compute it: a NaN operand propagates, a tie (+0 against -0)
-returns the second operand (``clip_ordered``, or ``np_maximum``/``np_minimum`` where a bound
-is NaN). The random numbers are drawn by the caller, in numpy. Tested bit for bit against
-the numpy references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
+returns the second operand (``np_clip``; ``np_maximum``/``np_minimum`` state the rules).
+The random numbers are drawn by the caller, in numpy. Tested bit for bit against the numpy
+references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
 """
 
 from __future__ import annotations
@@ -47,38 +47,25 @@ def np_minimum(a: float, b: float) -> float:
 
 
 @njit(cache=True)
-def clip_ordered(x: float, lo: float, hi: float) -> float:
-    """np.minimum(np.maximum(x, lo), hi) where lo and hi are not NaN (a NaN x stays NaN, a tie
-    gives the bound), as selects the compiler can vectorise."""
-    y = lo if lo >= x else x
-    return hi if hi <= y else y
+def np_clip(x: float, lo: float, hi: float) -> float:
+    """np.minimum(np.maximum(x, lo), hi) for one float (the rules of ``np_maximum`` and
+    ``np_minimum``), as selects the compiler can vectorise."""
+    y = x if (x != x) | (lo < x) else lo
+    return y if (y != y) | (y < hi) else hi
 
 
 @njit(cache=True)
-def has_nan(a) -> bool:
-    """Whether the 1-D array ``a`` holds a NaN (a NaN bound needs the exact clip)."""
-    for value in a:
-        if value != value:
-            return True
-    return False
-
-
-@njit(cache=True)
-def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, exact, Vn, Xn):
+def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vn, Xn):
     """Row j of (Vn, Xn): particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2).
 
-    v <- (w r1) o v + r2 o (x_e1 - x) + (phi r3) o (x_e2 - x); x <- clip(x + v, lower, upper);
-    ``exact``: the bounds hold a NaN (``has_nan``), clip with the scalar numpy rules.
+    v <- (w r1) o v + r2 o (x_e1 - x) + (phi r3) o (x_e2 - x); x <- clip(x + v, lower, upper)
     """
     for d in range(X.shape[1]):
         x = X[i, d]
         v = (w * R[0, j, d]) * V[i, d] + R[1, j, d] * (E1[e1, d] - x)
         v = v + (phi * R[2, j, d]) * (E2[e2, d] - x)
         Vn[j, d] = v
-        if exact:
-            Xn[j, d] = np_minimum(np_maximum(x + v, lower[d]), upper[d])
-        else:
-            Xn[j, d] = clip_ordered(x + v, lower[d], upper[d])
+        Xn[j, d] = np_clip(x + v, lower[d], upper[d])
 
 
 @njit(cache=True)
@@ -104,18 +91,16 @@ def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, 
     m = n - size
     members = np.empty(m, dtype=np.int64)
     Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
-    exact = has_nan(lower) or has_nan(upper)
     for j in range(m):
         k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
         i = order[size + j]
         members[j] = i
-        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, exact,
-                  Vn, Xn)
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vn, Xn)
     return members, Vn, Xn
 
 
 @njit(cache=True)
-def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, exact, losers, Vn, Xn):
+def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vn, Xn):
     """The pairs of half k (``tpcso.compete``), written from row ``start``; rows written."""
     m = perm.shape[0] // 2
     for p in range(m):
@@ -124,7 +109,7 @@ def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, exact, lose
         winner, loser = (second, first) if first_loses else (first, second)
         j = start + p
         losers[j] = loser
-        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, exact, Vn, Xn)
+        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, Vn, Xn)
     return m
 
 
@@ -139,9 +124,8 @@ def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
     dim = X.shape[1]
     losers = np.empty(m, dtype=np.int64)
     Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
-    exact = has_nan(lower) or has_nan(upper)
-    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, exact, losers, Vn, Xn)
-    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, exact, losers, Vn, Xn)
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vn, Xn)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vn, Xn)
     return losers, Vn, Xn
 
 

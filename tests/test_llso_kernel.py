@@ -18,7 +18,7 @@ from uavbench.algorithms import llso
 from uavbench.algorithms.base import stable_order
 from uavbench.algorithms.swarm_kernel import (
     absorb,
-    clip_ordered,
+    np_clip,
     np_maximum,
     np_minimum,
     uniforms,
@@ -78,7 +78,7 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
     X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
     V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
     lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
-    if seed % 2:  # a NaN bound: the exact scalar clip
+    if seed % 2:  # a NaN bound
         (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
     state = llso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
                        best_x=X[0], records=np.ones(3))
@@ -119,10 +119,12 @@ def test_uniforms_are_the_fresh_draws() -> None:
     assert a.bit_generator.state == b.bit_generator.state
 
 
-def test_ordered_clip_matches_numpy_for_bounds_without_nan() -> None:
-    finite = [v for v in SPECIAL if not np.isnan(v)]
-    for x, lo, hi in itertools.product(SPECIAL, finite, finite):
-        expected = np.minimum(np.maximum(np.full(16, x), np.full(16, lo)), np.full(16, hi))[0]
-        got = clip_ordered(x, lo, hi)
-        assert (np.isnan(got) and np.isnan(expected)) or \
-            (got == expected and np.signbit(got) == np.signbit(expected)), (x, lo, hi)
+def test_clip_matches_numpy_on_special_values() -> None:
+    nan = -np.abs(np.float64(np.nan))  # also the negative NaN that inf - inf gives on x86
+    values = [*SPECIAL, nan]
+    for x, lo, hi in itertools.product(values, repeat=3):
+        with np.errstate(invalid="ignore"):
+            expected = np.minimum(np.maximum(np.full(16, x), np.full(16, lo)), np.full(16, hi))[0]
+        got = np_clip(x, lo, hi)
+        assert (np.isnan(got) and np.isnan(expected) or got == expected) and \
+            np.signbit(got) == np.signbit(expected), (x, lo, hi)

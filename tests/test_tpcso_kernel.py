@@ -70,7 +70,7 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
     X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
     V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
     lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
-    if seed % 2:  # a NaN bound: the exact scalar clip
+    if seed % 2:  # a NaN bound
         (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
     state = tpcso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
                         best_x=X[0], halves=state.halves, initialised=True)
