@@ -96,28 +96,21 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
     rows = state.pending
-    # greedy selection: strict "<" (YPEA107) or "<=" (Storn's code)
-    old = state.fitness[rows]
-    accept = fitness < old if params.selection == "strict" else fitness <= old
-    if params.replacement == "in_place" and state.donors is not None:
-        # keep the trials that saw what the sequential loop shows them
-        kept = exact_prefix(state.donors, rows.start, accept)
-        state = evolve(state, discarded=state.discarded + len(fitness) - kept)
-        rows, X, fitness = slice(rows.start, rows.start + kept), X[:kept], fitness[:kept]
-        old, accept = old[:kept], accept[:kept]
-    P, J = state.X.copy(), state.fitness.copy()
-    P[rows] = np.where(accept[:, None], X, P[rows])
-    J[rows] = np.where(accept, fitness, old)
-    state = evolve(state, X=P, fitness=J, pending=None, cursor=rows.stop)
+    in_place = params.replacement == "in_place" and state.donors is not None
+    # greedy selection (strict "<", YPEA107, or "<=", Storn's code), in place: the prefix of
+    # trials that saw what the sequential loop shows them
+    P, J, kept, first = settle(state.X, state.fitness, X, fitness, rows.start,
+                               state.donors if in_place else None,
+                               params.selection == "strict")
+    changes = {"X": P, "fitness": J, "pending": None, "cursor": rows.start + kept,
+               "discarded": state.discarded + (len(fitness) - kept if in_place else 0)}
     # best solution: the first trial of the chunk that beats it (strict "<", YPEA107)
-    first = first_best(fitness)
     if fitness[first] < state.best_f:
-        state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
-    if state.cursor == P.shape[0]:
-        state = evolve(state, cursor=0, donors=None, scale=None, cross=None,
-                        iteration=state.iteration + 1)
-    return state
-
+        changes.update(best_x=X[first], best_f=float(fitness[first]))
+    if rows.start + kept == P.shape[0]:  # the generation is complete
+        changes.update(cursor=0, donors=None, scale=None, cross=None,
+                       iteration=state.iteration + 1)
+    return evolve(state, **changes)
 
 
 def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
@@ -195,6 +188,38 @@ def trial_vectors_reference(X: np.ndarray, rows: slice, donors: np.ndarray, scal
     Y = clip_to_box(X[a] + scale[rows] * (X[b] - X[c]), lower, upper)
     # binomial crossover with the target
     return np.where(cross[rows], Y, X[rows])
+
+
+def settle(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.ndarray, start: int,
+           donors: np.ndarray | None, strict: bool) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """``settle_reference`` in one compiled pass (``de_kernel.settle_kernel``)."""
+    from uavbench.algorithms.de_kernel import settle_kernel  # numba loads on first use
+
+    c = np.ascontiguousarray
+    D = np.empty((0, 3), dtype=np.int64) if donors is None else c(donors, dtype=np.int64)
+    P, J, kept, first = settle_kernel(c(P, dtype=np.float64), c(J, dtype=np.float64),
+                                      c(U, dtype=np.float64), c(f_trials, dtype=np.float64),
+                                      start, D, donors is not None, strict)
+    return P, J, int(kept), int(first)
+
+
+def settle_reference(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.ndarray,
+                     start: int, donors: np.ndarray | None,
+                     strict: bool) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Trials U of targets start.. priced f_trials: greedy selection (strict "<" or "<="),
+    where ``donors`` is given only the exact prefix of them (in place, ``exact_prefix``).
+
+    Returns the new population and costs, how many trials were kept, and the first kept
+    trial of least cost (``first_best``).
+    """
+    accept = f_trials < J[start:start + len(f_trials)] if strict else \
+        f_trials <= J[start:start + len(f_trials)]
+    kept = len(f_trials) if donors is None else exact_prefix(donors, start, accept)
+    rows = slice(start, start + kept)
+    P, J = P.copy(), J.copy()
+    P[rows] = np.where(accept[:kept, None], U[:kept], P[rows])
+    J[rows] = np.where(accept[:kept], f_trials[:kept], J[rows])
+    return P, J, kept, first_best(f_trials[:kept])
 
 
 ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell)

@@ -1,8 +1,9 @@
 """Compiled inner loops of DE/rand/1/bin (``algorithms/de.py``), one pass each, no temporaries.
 
 Each is tested bit for bit against the readable numpy reference it replaces
-(``de.trial_vectors_reference``, ``de.distinct_others_reference``): the same float
-operations in the same order, and the random numbers drawn by the caller with numpy.
+(``de.trial_vectors_reference``, ``de.distinct_others_reference``, ``de.settle_reference``):
+the same float operations in the same order, and the random numbers drawn by the caller with
+numpy.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ def trial_kernel(X, start, stop, donors, scale, cross, lower, upper):
         for d in range(dim):
             # mutation, clipped to the box (np.minimum(np.maximum(y, lower), upper))
             y = X[a, d] + scale[i, d] * (X[b, d] - X[c, d])
-            y = y if y >= lower[d] else lower[d]
-            y = y if y <= upper[d] else upper[d]
+            # (numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
+            y = y if y > lower[d] else lower[d]
+            y = y if y < upper[d] else upper[d]
             # binomial crossover with the target
             U[i - start, d] = y if cross[i, d] else X[i, d]
     return U
@@ -52,3 +54,37 @@ def skip_taken(draws):
                 m -= 1
             ordered[m] = r
     return out
+
+
+@njit(cache=True)
+def settle_kernel(P, J, U, f_trials, start, donors, in_place, strict):
+    """Greedy selection of the trials of targets start..: (P, J, kept, first).
+
+    In place, only the exact prefix is kept (``de.exact_prefix``): up to the first target
+    with a donor among the batch's earlier targets whose trial was accepted. ``first``
+    is the first kept trial of least cost (``np.argmin``, 0 when all are inf).
+    """
+    k = f_trials.shape[0]
+    accept = np.empty(k, dtype=np.bool_)
+    for i in range(k):  # strict "<" (YPEA107) or "<=" (Storn's code)
+        accept[i] = f_trials[i] < J[start + i] if strict else f_trials[i] <= J[start + i]
+    kept = k
+    if in_place:
+        for i in range(k):
+            t = start + i
+            stale = False
+            for j in range(donors.shape[1]):
+                d = donors[t, j]
+                stale |= d >= start and d < t and accept[d - start]
+            if stale:
+                kept = i
+                break
+    P, J = P.copy(), J.copy()
+    first = 0
+    for i in range(kept):
+        if accept[i]:
+            P[start + i, :] = U[i, :]
+            J[start + i] = f_trials[i]
+        if f_trials[i] < f_trials[first]:
+            first = i
+    return P, J, kept, first

@@ -40,3 +40,44 @@ def test_first_best_is_the_first_row_of_the_stable_order():
              np.round(rng.random(200), 1), np.where(rng.random(50) < 0.7, np.inf, 2.0)]
     for f in cases:
         assert first_best(f) == stable_order(f)[0]
+
+
+def test_compiled_trials_keep_numpy_signed_zeros_at_a_zero_bound():
+    # np.maximum / np.minimum return the bound on a tie: -0.0 against a bound 0.0 gives 0.0
+    rng = np.random.default_rng(7)
+    n, dim = 30, 6
+    lower, upper = np.array([0.0, -1.0, 0.0, -2.0, -0.0, -1.0]), \
+        np.array([1.0, 0.0, 0.5, -0.0, 1.0, -0.0])
+    for _ in range(50):
+        X = lower + (upper - lower) * rng.random((n, dim))
+        X[rng.random((n, dim)) < 0.3] = -0.0
+        X[rng.random((n, dim)) < 0.2] = 0.0
+        donors = de.distinct_others(rng, n, 3)
+        scale = np.where(rng.random((n, dim)) < 0.3, 0.0, rng.uniform(0.2, 1.6, (n, dim)))
+        cross = de.binomial_mask(rng, n, dim, 0.7)
+        U = de.trial_vectors(X, slice(None), donors, scale, cross, lower, upper)
+        ref = de.trial_vectors_reference(X, slice(None), donors, scale, cross, lower, upper)
+        assert np.array_equal(U, ref) and np.array_equal(np.signbit(U), np.signbit(ref))
+
+
+@pytest.mark.parametrize("strict", [True, False])
+@pytest.mark.parametrize("in_place", [True, False])
+@pytest.mark.parametrize(("n", "start"), [(500, 0), (500, 317), (500, 499), (4, 0), (9, 5)])
+def test_compiled_settling_equals_the_reference(strict, in_place, n, start):
+    rng = np.random.default_rng(n + start)
+    dim = 5
+    for rate in (0.0, 0.05, 0.5, 1.0):  # how many trials are accepted
+        P, U = rng.random((n, dim)), rng.random((n - start, dim))
+        J = np.round(rng.random(n), 2)
+        J[rng.random(n) < 0.2] = np.inf
+        better = rng.random(n - start) < rate
+        f = np.where(better, J[start:] - 0.01, J[start:] + 0.01)
+        tie = rng.random(n - start) < 0.1
+        f[tie] = J[start:][tie]  # equal costs: "<" refuses, "<=" accepts
+        f[rng.random(n - start) < 0.1] = np.inf
+        donors = de.distinct_others(rng, n, 3) if in_place else None
+        fast = de.settle(P, J, U, f, start, donors, strict)
+        ref = de.settle_reference(P, J, U, f, start, donors, strict)
+        assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
+        assert fast[2:] == ref[2:] and fast[2] >= 1
+        assert not np.shares_memory(fast[0], P) and not np.shares_memory(fast[1], J)
