@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavbench.algorithms import shade_kernel
 from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
@@ -109,9 +110,7 @@ def draw_slots(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
 
 def sample_cr(rng: np.random.Generator, mean: np.ndarray, terminal: np.ndarray) -> np.ndarray:
     """``sample_cr_reference``, the clip and the terminal entries in one compiled pass."""
-    from uavbench.algorithms.shade_kernel import cross_rates  # numba loads on first use
-
-    return cross_rates(rng.normal(mean, CROSS_SPREAD), terminal)
+    return shade_kernel.cross_rates(rng.normal(mean, CROSS_SPREAD), terminal)
 
 
 def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
@@ -124,13 +123,10 @@ def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
 def sample_f(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
     """``sample_f_reference`` with each round of draws placed by one compiled pass
     (``shade_kernel.place_scales``): the same draws, of the same sizes, in the same order."""
-    from uavbench.algorithms.shade_kernel import place_scales  # numba loads on first use
-
-    F = np.empty(mean.shape[0])
-    redo = place_scales(F, mean, np.arange(mean.shape[0]), rng.standard_cauchy(mean.shape),
-                        SCALE_SPREAD)
+    F, redo = shade_kernel.scales(mean, rng.standard_cauchy(mean.shape), SCALE_SPREAD)
     while redo.size:  # only the few non-positive draws, redrawn together
-        redo = place_scales(F, mean, redo, rng.standard_cauchy(redo.size), SCALE_SPREAD)
+        redo = shade_kernel.place_scales(F, mean, redo, rng.standard_cauchy(redo.size),
+                                         SCALE_SPREAD)
     return F
 
 
@@ -207,14 +203,12 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
            CR: np.ndarray, p: float) -> np.ndarray:
     """``trials_reference`` in one compiled pass (``shade_kernel.trial_kernel``): the same
     draws, in the same order, then mutation, repair and crossover row by row."""
-    from uavbench.algorithms.shade_kernel import trial_kernel  # numba loads on first use
-
     X, n = state.X, state.X.shape[0]
     picks = rng.random(n)  # x_pbest: uniform among the pbest_count best (draw_pbest)
     draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
     # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
     rand, jrand = rng.random((n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
-    return trial_kernel(X, state.archive, stable_order(state.fitness), picks,
+    return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
                         pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand, state.lower,
                         state.upper)
 
@@ -332,14 +326,12 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
     if not state.initialised:
         state = with_best(state, U, fitness)
         return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
-    from uavbench.algorithms.shade_kernel import tell_kernel  # numba loads on first use
-
     evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
     # LPSR: the next population size from the fraction of the run spent
     n_next = max(n_min, linear_size(state.n_init, n_min,
                                     progress(evaluations, iteration, max_evaluations,
                                              iterations)))
-    X, J, archive, M_F, M_CR, terminal, successes = tell_kernel(
+    X, J, archive, M_F, M_CR, terminal, successes = shade_kernel.tell_kernel(
         state.X, state.fitness, U, fitness, state.archive, state.F, state.CR,
         state.deletion_keys, state.memory_f, state.memory_cr, state.cr_terminal, state.slot,
         averaged, n_next, float(archive_rate))

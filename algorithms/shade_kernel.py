@@ -108,6 +108,13 @@ def place_scales(F, mean, rows, draws, spread):
     return redo[:m]
 
 
+@njit(cache=True)
+def scales(mean, draws, spread):
+    """``place_scales`` on every row of a new F: (F, the rows to redraw)."""
+    F = np.empty(mean.shape[0])
+    return F, place_scales(F, mean, np.arange(mean.shape[0]), draws, spread)
+
+
 # ---- ask: current-to-pbest/1 with the archive, midpoint repair, binomial crossover -----------
 
 
@@ -234,11 +241,15 @@ def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal,
     rows = _heads(J, n_next)
     P = np.empty((rows.shape[0], dim))
     for j in range(rows.shape[0]):
-        P[j] = U[rows[j]] if replaced[rows[j]] else X[rows[j]]
+        source, i = (U, rows[j]) if replaced[rows[j]] else (X, rows[j])
+        for d in range(dim):
+            P[j, d] = source[i, d]
     # |A| <= round(r_arc N_{G+1}): random deletion, the smallest keys in order (SHADE)
     size = archive.shape[0]
     kept = _heads(keys[:size + beaten.shape[0]], int(math.floor(archive_rate * P.shape[0] + 0.5)))
     A = np.empty((kept.shape[0], dim))
     for j in range(kept.shape[0]):
-        A[j] = archive[kept[j]] if kept[j] < size else X[beaten[kept[j] - size]]
+        source, i = (archive, kept[j]) if kept[j] < size else (X, beaten[kept[j] - size])
+        for d in range(dim):
+            A[j, d] = source[i, d]
     return P, J[rows], A, M_F, M_CR, terminal, beaten.shape[0]

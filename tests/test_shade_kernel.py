@@ -118,6 +118,9 @@ def test_compiled_trials_equal_the_reference(seed):
     Fw = F * [0.7, 0.8, 1.2, 1.0][seed % 4]
     CR = np.where(rng.random(n) < 0.2, 0.0, rng.random(n))
     p = float(rng.random() * 0.5)
+    if seed % 5 == 0:  # views and Fortran order: any layout is read the same
+        state = replace(state, X=np.asfortranarray(state.X),
+                        archive=np.repeat(state.archive, 2, axis=1)[:, ::2])
     fast, slow = np.random.default_rng(seed + 100), np.random.default_rng(seed + 100)
     U = shade.trials(fast, state, F, Fw, CR, p)
     ref = shade.trials_reference(slow, state, F, Fw, CR, p)
@@ -132,6 +135,10 @@ def _told(rng, n, dim, **kw):
     keys = rng.random(state.archive.shape[0] + n)
     state = replace(state, F=F, CR=CR, deletion_keys=keys, n_init=n + int(rng.integers(0, 30)))
     U = state.lower + (state.upper - state.lower) * rng.random((n, dim))
+    if kw.pop("views", False):  # views and Fortran order: any layout is read the same
+        state = replace(state, X=np.asfortranarray(state.X),
+                        archive=np.repeat(state.archive, 2, axis=1)[:, ::2])
+        U = np.asfortranarray(U)
     return state, U
 
 
@@ -141,7 +148,7 @@ def test_compiled_tell_equals_the_reference(seed):
     n, dim = int(rng.integers(4, 80)), int(rng.integers(1, 8))
     kind = seed % 5
     state, U = _told(rng, n, dim, ties=kind == 1, infinite=[0.0, 0.2, 0.6, 0.0, 0.0][kind],
-                     cr_zero=1.0 if kind == 3 else 0.2)
+                     cr_zero=1.0 if kind == 3 else 0.2, views=seed % 7 == 0)
     # trial costs: better, equal, worse, infinite (kind 4: no success at all)
     f = state.fitness.copy() if kind == 4 else np.where(
         rng.random(n) < 0.3, state.fitness, _costs(rng, n, kind == 1, 0.1))
