@@ -7,12 +7,14 @@ from dataclasses import fields, replace
 
 import numpy as np
 import pytest
+import yaml
 
 from uavbench.algorithms import jso, lshade, shade
 from uavbench.algorithms.base import stable_order
 from uavbench.algorithms.shade_kernel import pairwise_sum, smallest
 from uavbench.experiments.runner import Budget, run
-from uavbench.problems import Sphere
+from uavbench.paths import configs_dir
+from uavbench.problems import Sphere, build_problem
 
 
 def _same(a, b) -> bool:
@@ -178,6 +180,8 @@ def _run(algorithm, params, problem, budget, seed, reference, monkeypatch):
         if reference:
             m.setattr(shade, "trials", shade.trials_reference)
             m.setattr(shade, "tell_generation", shade.tell_generation_reference)
+            m.setattr(shade, "sample_cr", shade.sample_cr_reference)
+            m.setattr(shade, "sample_f", shade.sample_f_reference)
         return run(algorithm, params, problem, budget, np.random.default_rng(seed))
 
 
@@ -196,3 +200,21 @@ def test_whole_runs_equal_the_reference_path(name, budget, monkeypatch):
         slow = _run(algorithm.ALGORITHM, params, problem, budget, seed, True, monkeypatch)
         assert _same(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
         assert fast.curve.equals(slow.curve)
+
+
+@pytest.mark.parametrize("name", ["lshade", "jso"])
+def test_terrain_runs_equal_the_reference_path(name, monkeypatch):
+    """The embedded scenario e1 (infinite costs, the repair exercised), 40 generations."""
+    def _yaml(group, key):
+        return yaml.safe_load((configs_dir() / group / f"{key}.yaml").read_text())
+
+    problem = build_problem({**_yaml("problem", "e1"), "data_dir": None},
+                            _yaml("algorithm", name).get("encoding"))
+    algorithm = {"lshade": lshade, "jso": jso}[name]
+    params = algorithm.Params(population_size=150, iterations=40)
+    fast = _run(algorithm.ALGORITHM, params, problem, Budget(iterations=40), 0, False,
+                monkeypatch)
+    slow = _run(algorithm.ALGORITHM, params, problem, Budget(iterations=40), 0, True,
+                monkeypatch)
+    assert _same(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
+    assert fast.curve.equals(slow.curve)
