@@ -22,6 +22,11 @@ budget is in iterations, the larger of the two when both are (the runner stops a
 first one hit). Infinite costs (+inf: an infeasible path) are ordinary values here: sorts
 are stable, ``f(u) <= f(x)`` lets a trial replace an equally infeasible parent, and an
 improvement from +inf to a finite cost weighs more than any finite one (``improvement_weights``).
+
+Speed: the sampling, the trial vectors and the tell run as compiled passes
+(``algorithms/shade_kernel.py``) on the same numpy draws, made here in the same order; the
+readable numpy versions stay beside them as ``*_reference`` and are tested bit for bit
+against them (``tests/test_shade_kernel.py``).
 """
 
 from __future__ import annotations
@@ -209,8 +214,8 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
     # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
     rand, jrand = rng.random((n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
     return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
-                        pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand, state.lower,
-                        state.upper)
+                                     pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand,
+                                     state.lower, state.upper)
 
 
 def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
