@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from uavbench.problems.terrain.kernel import cost_row
+from uavbench.problems.terrain.kernel import cost_row, scratch
 
 
 @njit(cache=True)
@@ -54,13 +54,14 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
     n, dim = X.shape
     k2 = dim // 3 + 2
     x, y, z, out = np.empty((1, k2)), np.empty((1, k2)), np.empty((1, k2)), np.empty((1, 5))
+    work = scratch(k2)
     improved = -1
     for i in range(n):
         for d in range(dim):
             V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
                                      attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
                                      mirror)
-        f = cost_row(X[i:i + 1], x, y, z, out, *kernel)
+        f = cost_row(X[i:i + 1], x, y, z, out, work, *kernel)
         fitness[i] = f
         # personal best, eq. (19); then the global best, both strict "<"
         if f < Jp[i]:
