@@ -1,7 +1,8 @@
 """Compiled generation steps of L-SHADE and jSO (``algorithms/shade.py``), one pass each.
 
 Each is tested bit for bit against the readable numpy reference it replaces
-(``shade.trials_reference``, ``shade.tell_generation_reference``): the same float
+(``shade.sample_cr_reference``, ``shade.sample_f_reference``, ``shade.trials_reference``,
+``shade.tell_generation_reference``, ``np.sum``; ``tests/test_shade_kernel.py``): the same float
 operations in the same order, and the random numbers drawn by the caller with numpy.
 Sums are numpy's pairwise summation (``pairwise_sum``); the first rows of a stable order
 are selected, not sorted (``smallest``).
