@@ -27,6 +27,7 @@ from uavbench.algorithms.base import (
     as_bounds,
     clip_to_box,
     evolve,
+    first_best,
     improve_personal_best,
     stable_order,
     uniform_in_box,
@@ -91,9 +92,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         # g' = clip(g + lambda_t (X_U - X_L) o c)
         lam = params.cauchy_scale * max(0.0, 1.0 - t / params.iterations)
         c = rng.standard_cauchy(state.best_x.shape[0])
-        g = clip_to_box(state.best_x + lam * (state.upper - state.lower) * c,
-                        state.lower, state.upper)
-        return state, g[None, :]
+        return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
         R1, R2 = rng.random(state.X.shape), rng.random(state.X.shape)
         V, X = pso.move(params, state, R1, R2, slice(None))
@@ -116,23 +115,67 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
             state = evolve(state, best_x=X[0], best_f=float(fitness[0]))
         return evolve(state, cauchy_next=False, iteration=state.iteration + 1,
                        w=state.w * params.inertia_damping)  # damping once per iteration
-    if (state.iteration + 1) % 2 == 1:  # PSO: personal bests, eq. (19)
-        Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
-        state = evolve(state, X=X, V=state.pending_V, Xp=Xp, Jp=Jp, pending_V=None)
-    else:  # DE: greedy strict "<"; an accepted trial is also the particle's position
-        accept = fitness < state.Jp
-        Xp, Jp = improve_personal_best(state.Xp, state.Jp, X, fitness)
-        state = evolve(state, X=np.where(accept[:, None], X, state.X), Xp=Xp, Jp=Jp)
-    return evolve(with_best(state), cauchy_next=True)
+    pso_move = (state.iteration + 1) % 2 == 1
+    # PSO: personal bests, eq. (19); DE: greedy strict "<", and an accepted trial is also
+    # the particle's position
+    X_new, Xp, Jp, first = improve(state.X, X, state.Xp, state.Jp, fitness, not pso_move)
+    if pso_move:
+        changes = {"X": X, "V": state.pending_V, "pending_V": None}
+    else:
+        changes = {"X": X_new}
+    # g <- the best personal best if strictly better than g (eqs. 11a, 12; stable order)
+    if Jp[first] < state.best_f:
+        changes.update(best_x=Xp[first], best_f=float(Jp[first]))
+    return evolve(state, Xp=Xp, Jp=Jp, cauchy_next=True, **changes)
 
 
 
 def with_best(state: State) -> State:
     """g <- the best personal best if strictly better than g (eqs. 11a, 12; stable order)."""
-    first = stable_order(state.Jp)[0]
+    first = first_best(state.Jp)  # stable_order(J_p)[0]
     if state.Jp[first] < state.best_f:
         return evolve(state, best_x=state.Xp[first], best_f=float(state.Jp[first]))
     return state
+
+
+def improve(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarray, f: np.ndarray,
+            move: bool) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, int]:
+    """``improve_reference`` in one compiled pass (``acvdepso_kernel.improve_kernel``)."""
+    from uavbench.algorithms.acvdepso_kernel import improve_kernel  # numba loads on first use
+
+    c = np.ascontiguousarray
+    X_new, Xp, Jp, first = improve_kernel(c(X, dtype=np.float64), c(Y, dtype=np.float64),
+                                          c(Xp, dtype=np.float64), c(Jp, dtype=np.float64),
+                                          c(f, dtype=np.float64), move)
+    return (X_new if move else None), Xp, Jp, int(first)
+
+
+def improve_reference(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarray,
+                      f: np.ndarray,
+                      move: bool) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, int]:
+    """Candidates Y priced f: personal bests on strict improvement (eq. 19); with ``move``
+    the improved rows of the positions X follow (the DE move, else None). Returns the new
+    (X, X_p, J_p) and the first row of least J_p (eqs. 11a, 12: ``stable_order(J_p)[0]``)."""
+    accept = f < Jp
+    Xp, Jp = improve_personal_best(Xp, Jp, Y, f)
+    return (np.where(accept[:, None], Y, X) if move else None), Xp, Jp, \
+        int(stable_order(Jp)[0])
+
+
+def cauchy_step(g: np.ndarray, scale: float, c: np.ndarray, lower: np.ndarray,
+                upper: np.ndarray) -> np.ndarray:
+    """``cauchy_step_reference`` in one compiled pass (``acvdepso_kernel.cauchy_kernel``)."""
+    from uavbench.algorithms.acvdepso_kernel import cauchy_kernel  # numba loads on first use
+
+    a = np.ascontiguousarray
+    return cauchy_kernel(a(g, dtype=np.float64), float(scale), a(c, dtype=np.float64),
+                         a(lower, dtype=np.float64), a(upper, dtype=np.float64))
+
+
+def cauchy_step_reference(g: np.ndarray, scale: float, c: np.ndarray, lower: np.ndarray,
+                          upper: np.ndarray) -> np.ndarray:
+    """g' = clip(g + lambda_t (X_U - X_L) o c) as one row (1, D) (docs/fidelity.md §H2)."""
+    return clip_to_box(g + scale * (upper - lower) * c, lower, upper)[None, :]
 
 
 ALGORITHM = Algorithm(name="acvdepso", label="ACVDEPSO (reconstructed)", Params=Params,
