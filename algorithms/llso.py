@@ -74,7 +74,7 @@ class State(StateBase):
     levels: int = 0                       # NL of the last generation
     choice: int = -1                      # pool index k of the pending generation
     rows: np.ndarray | None = None        # particles asked for (levels NL..2)
-    pending_V: np.ndarray | None = None   # their new velocities
+    pending_V: np.ndarray | None = None   # every particle's velocity after the generation
 
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
@@ -100,7 +100,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def learn(params: Params, state: State, order: np.ndarray, nl: int,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Levels NL..2 learn (steps 3-4), compiled: (members, new velocities, new positions).
+    """Levels NL..2 learn (steps 3-4), compiled: (members, every particle's velocity after the
+    generation, the members' new positions).
 
     ``swarm_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
@@ -123,7 +124,8 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
 
 def learn_reference(params: Params, state: State, order: np.ndarray, nl: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The readable numpy ``learn``: levels NL..2 in one vectorised block (steps 3-4)."""
+    """The readable numpy ``learn``: levels NL..2 in one vectorised block (steps 3-4); level 1
+    keeps its velocity."""
     size = level_bounds(state.X.shape[0], nl)[1]  # LS
     w = state.w if params.harmonised else 1.0
     # every exemplar comes from a higher level's start-of-generation position, so the
@@ -135,7 +137,9 @@ def learn_reference(params: Params, state: State, order: np.ndarray, nl: int,
     R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
     # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (docs/fidelity.md §L2)
     v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
-    return members, v, clip_to_box(x + v, state.lower, state.upper)
+    V = state.V.copy()
+    V[members] = v
+    return members, V, clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -146,9 +150,8 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                        best_f=float(fitness[first]), initialised=True)
     from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
 
-    # the learners' new positions, velocities and costs; level 1 passes unchanged
-    P, V, J = absorb(state.X, state.V, state.fitness, state.rows, np.asarray(X, dtype=np.float64),
-                     state.pending_V, fitness)
+    # the learners' new positions and costs (their velocities: pending_V); level 1 unchanged
+    P, J = absorb(state.X, state.fitness, state.rows, np.asarray(X, dtype=np.float64), fitness)
     # best-so-far after every evaluation (strict "<"; docs/fidelity.md §L7)
     previous = state.best_f
     first = first_best(fitness)
@@ -157,8 +160,9 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     # record update for the chosen k only (docs/fidelity.md §L2 step 5, §L6)
     records = state.records.copy()
     records[state.choice] = relative_improvement(previous, best_f)
-    return evolve(state, X=P, V=V, fitness=J, best_x=best_x, best_f=best_f, records=records,
-                   rows=None, pending_V=None, choice=-1, iteration=state.iteration + 1,
+    return evolve(state, X=P, V=state.pending_V, fitness=J, best_x=best_x, best_f=best_f,
+                   records=records, rows=None, pending_V=None, choice=-1,
+                   iteration=state.iteration + 1,
                    w=state.w * params.inertia_damping)
 
 

@@ -55,8 +55,9 @@ def np_clip(x: float, lo: float, hi: float) -> float:
 
 
 @njit(cache=True)
-def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vn, Xn):
-    """Row j of (Vn, Xn): particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2).
+def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vnext, Xn):
+    """Particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2): its new velocity
+    into Vnext[i], its new position into Xn[j], with R[:, j] as r1, r2, r3.
 
     v <- (w r1) o v + r2 o (x_e1 - x) + (phi r3) o (x_e2 - x); x <- clip(x + v, lower, upper)
     """
@@ -64,7 +65,7 @@ def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vn, Xn):
         x = X[i, d]
         v = (w * R[0, j, d]) * V[i, d] + R[1, j, d] * (E1[e1, d] - x)
         v = v + (phi * R[2, j, d]) * (E2[e2, d] - x)
-        Vn[j, d] = v
+        Vnext[i, d] = v
         Xn[j, d] = np_clip(x + v, lower[d], upper[d])
 
 
@@ -82,7 +83,9 @@ def exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2):
 
 @njit(cache=True)
 def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper):
-    """Levels NL..2 of one generation (docs/fidelity.md §L2-§L3): (members, Vn, Xn).
+    """Levels NL..2 of one generation (docs/fidelity.md §L2-§L3): (members, Vnext, Xn), the
+    learners, every particle's velocity after it (level 1 keeps its own) and the learners'
+    new positions.
 
     ``order`` is the stable ascending order of the costs, LS = ``size``; q1..m2 are the raw
     draws of ``llso.exemplar_ranks`` and R the (3, N - LS, D) matrices r1, r2, r3.
@@ -90,17 +93,17 @@ def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, 
     n, dim = X.shape
     m = n - size
     members = np.empty(m, dtype=np.int64)
-    Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
+    Vnext, Xn = V.copy(), np.empty((m, dim))
     for j in range(m):
         k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
         i = order[size + j]
         members[j] = i
-        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vn, Xn)
-    return members, Vn, Xn
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vnext, Xn)
+    return members, Vnext, Xn
 
 
 @njit(cache=True)
-def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vn, Xn):
+def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vnext, Xn):
     """The pairs of half k (``tpcso.compete``), written from row ``start``; rows written."""
     m = perm.shape[0] // 2
     for p in range(m):
@@ -109,13 +112,15 @@ def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vn,
         winner, loser = (second, first) if first_loses else (first, second)
         j = start + p
         losers[j] = loser
-        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, Vn, Xn)
+        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, Vnext, Xn)
     return m
 
 
 @njit(cache=True)
 def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
-    """Both halves' losers, half 1's pairs first: (losers, Vn, Xn).
+    """Both halves' losers, half 1's pairs first: (losers, Vnext, Xn), the losers, every
+    particle's velocity after the generation (winners keep their own) and the losers' new
+    positions.
 
     ``perm0``/``perm1`` are the halves' permuted members, ``A`` the (2, D) attractors and R
     the (3, M, D) matrices r1, r2, r3 (M the number of pairs).
@@ -123,10 +128,10 @@ def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
     m = perm0.shape[0] // 2 + perm1.shape[0] // 2
     dim = X.shape[1]
     losers = np.empty(m, dtype=np.int64)
-    Vn, Xn = np.empty((m, dim)), np.empty((m, dim))
-    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vn, Xn)
-    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vn, Xn)
-    return losers, Vn, Xn
+    Vnext, Xn = V.copy(), np.empty((m, dim))
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vnext, Xn)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vnext, Xn)
+    return losers, Vnext, Xn
 
 
 @njit(cache=True)
@@ -148,16 +153,15 @@ def half_means(X, first, second):
 
 
 @njit(cache=True)
-def absorb(X, V, J, rows, Xr, Vr, Jr):
-    """Copies of (X, V, J) with rows ``rows`` replaced by (Xr, Vr, Jr) (the tell's scatter)."""
-    P, Q, F = X.copy(), V.copy(), J.copy()
+def absorb(X, J, rows, Xr, Jr):
+    """Copies of (X, J) with rows ``rows`` replaced by (Xr, Jr) (the tell's scatter)."""
+    P, F = X.copy(), J.copy()
     for j in range(rows.shape[0]):
         i = rows[j]
         for d in range(X.shape[1]):
             P[i, d] = Xr[j, d]
-            Q[i, d] = Vr[j, d]
         F[i] = Jr[j]
-    return P, Q, F
+    return P, F
 
 
 _SCRATCH = threading.local()

@@ -75,7 +75,7 @@ class State(StateBase):
     halves: tuple[np.ndarray, np.ndarray]  # P1, P2: particle indices, ascending
     w: float = 1.0                        # inertia weight (harmonised option only)
     losers: np.ndarray | None = None      # particles asked for
-    pending_V: np.ndarray | None = None   # their new velocities
+    pending_V: np.ndarray | None = None   # every particle's velocity after the generation
 
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
@@ -98,7 +98,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def learn(params: Params, state: State, attractors: np.ndarray,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pair, compete and move the losers, compiled: (losers, new velocities, new positions).
+    """Pair, compete and move the losers, compiled: (losers, every particle's velocity after
+    the generation, the losers' new positions).
 
     ``swarm_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); each half's permutation is the one ``compete`` draws.
@@ -116,7 +117,8 @@ def learn(params: Params, state: State, attractors: np.ndarray,
 
 def learn_reference(params: Params, state: State, attractors: np.ndarray,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The readable numpy ``learn``: each half vectorised over its pairs."""
+    """The readable numpy ``learn``: each half vectorised over its pairs; winners keep their
+    velocities."""
     winners, losers, targets = [], [], []
     for k, half in enumerate(state.halves):
         w_k, l_k = compete(half, state.fitness, rng)
@@ -130,8 +132,10 @@ def learn_reference(params: Params, state: State, attractors: np.ndarray,
     # loser update (docs/fidelity.md §T2, §T3):
     # v <- r1 o v + r2 o (x_w - x_l) + phi r3 o (a_k - x_l)
     v = w * R1 * v + R2 * (state.X[win] - x) + params.phi * R3 * (A - x)
+    V = state.V.copy()
+    V[lose] = v
     # x_l <- x_l + v_l, clipped to the box
-    return lose, v, clip_to_box(x + v, state.lower, state.upper)
+    return lose, V, clip_to_box(x + v, state.lower, state.upper)
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -142,14 +146,14 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                        best_f=float(fitness[first]), initialised=True)
     from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
 
-    # the losers' new positions, velocities and costs; the winners pass unchanged
-    P, V, J = absorb(state.X, state.V, state.fitness, state.losers,
-                     np.asarray(X, dtype=np.float64), state.pending_V, fitness)
+    # the losers' new positions and costs (their velocities: pending_V); winners unchanged
+    P, J = absorb(state.X, state.fitness, state.losers, np.asarray(X, dtype=np.float64),
+                  fitness)
     # best-so-far (strict "<"); winners were not moved, so only the losers can improve it
     first = first_best(fitness)
     if fitness[first] < state.best_f:
         state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
-    return evolve(state, X=P, V=V, fitness=J, losers=None, pending_V=None,
+    return evolve(state, X=P, V=state.pending_V, fitness=J, losers=None, pending_V=None,
                    iteration=state.iteration + 1, w=state.w * params.inertia_damping)
 
 

@@ -100,14 +100,15 @@ def test_scalar_clip_helpers_match_numpy() -> None:
 def test_absorb_equals_the_numpy_scatter(seed: int) -> None:
     rng = np.random.default_rng(seed)
     n, dim = int(rng.integers(4, 600)), int(rng.integers(1, 31))
-    X, V, J = rng.random((n, dim)), rng.random((n, dim)), rng.random(n)
+    X, J = rng.random((n, dim)), rng.random(n)
     rows = rng.permutation(n)[: int(rng.integers(0, n + 1))]
-    Xr, Vr, Jr = rng.random((rows.size, dim)), rng.random((rows.size, dim)), rng.random(rows.size)
-    P, Q, F = X.copy(), V.copy(), J.copy()
-    P[rows], Q[rows], F[rows] = Xr, Vr, Jr
-    for a, b in zip(absorb(X, V, J, rows, Xr, Vr, Jr), (P, Q, F), strict=True):
+    Xr, Jr = rng.random((rows.size, dim)), rng.random(rows.size)
+    P, F = X.copy(), J.copy()
+    P[rows], F[rows] = Xr, Jr
+    got = absorb(X, J, rows, Xr, Jr)
+    for a, b in zip(got, (P, F), strict=True):
         assert _same(a, b)
-    assert not np.shares_memory(absorb(X, V, J, rows, Xr, Vr, Jr)[0], X)
+    assert not np.shares_memory(got[0], X) and not np.shares_memory(got[1], J)
 
 
 def test_uniforms_are_the_fresh_draws() -> None:
