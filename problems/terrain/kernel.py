@@ -133,7 +133,7 @@ def weighted_sum(w1: float, t1: float, w2: float, t2: float, w3: float, t3: floa
 
 @njit(cache=True)
 def scratch(n_pts: int) -> tuple:
-    """The per-path work arrays of the kernels, for N + 2 = ``n_pts`` points: allocated once
+    """The per-path work arrays of the kernels, for K + 2 = ``n_pts`` points: allocated once
     per swarm (or once per compiled optimizer loop), reused for every path."""
     n_seg = n_pts - 1
     return (np.empty(n_pts), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
@@ -144,143 +144,143 @@ def scratch(n_pts: int) -> tuple:
 def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
                 drone_size, danger_dist, turning_max, climb_max, full, out):
     """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4."""
-    work = scratch(x.shape[1])
-    for n in range(x.shape[0]):
-        spso_path(n, x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
-                  drone_size, danger_dist, turning_max, climb_max, full, out, work)
+    spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
+              drone_size, danger_dist, turning_max, climb_max, _tan_below(turning_max),
+              _tan_below(climb_max), full, out, scratch(x.shape[1]))
 
 
 @njit(cache=True)
-def spso_path(n, x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
-              drone_size, danger_dist, turning_max, climb_max, full, out, work):
-    """``spso_kernel``'s path n, with the work arrays of ``scratch``."""
-    n_pts = x.shape[1]
+def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
+              drone_size, danger_dist, turning_max, climb_max, tan_turn, tan_climb, full, out,
+              work):
+    """``spso_kernel`` with the caller's work arrays (``scratch``) and no-arctangent
+    thresholds (``_tan_below`` of the two limits): nothing is allocated."""
+    n_paths, n_pts = x.shape
     n_seg = n_pts - 1
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
-    tan_turn, tan_climb = _tan_below(turning_max), _tan_below(climb_max)
     stop_j2 = w_threat != 0.0 and not full  # an infinite J2 settles the cost
     a, dx, dy, da, nxy, k_in, k_out = work
-    j1 = j2 = j3 = j4 = 0.0
-    on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
-    # J3, altitude over the waypoints: inf below ground (or off the map), else |z - mid|
-    for p in range(1, n_pts - 1):
-        if z[n, p] < 0.0:
-            j3 = INF
-        else:
-            j3 += abs(z[n, p] - mid)
-    if not on_map:
-        j3 = INF
-    if j3 == INF and w_altitude != 0.0 and not full:
-        out[n, 0] = INF
-        return
-    # J2, threats: 0 beyond R + s + d, inf inside R + s, else (R + s + d) - D
-    for t in range(n_thr):
-        near = threats[t, 2] + drone_size
-        far = near + danger_dist
-        cx, cy, reach = threats[t, 0], threats[t, 1], far * SLACK + TINY
-        for k in range(n_seg):
-            if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], reach):
-                continue  # surely D > R + s + d: adds 0
-            dist = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k])
-            if dist > far:
-                continue
-            if dist < near:
-                j2 = INF
-                if stop_j2:
-                    break
+    for n in range(n_paths):
+        j1 = j2 = j3 = j4 = 0.0
+        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
+        # J3, altitude over the waypoints: inf below ground (or off the map), else |z - mid|
+        for p in range(1, n_pts - 1):
+            if z[n, p] < 0.0:
+                j3 = INF
             else:
-                j2 += far - dist
+                j3 += abs(z[n, p] - mid)
+        if not on_map:
+            j3 = INF
+        if j3 == INF and w_altitude != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # J2, threats: 0 beyond R + s + d, inf inside R + s, else (R + s + d) - D
+        for t in range(n_thr):
+            near = threats[t, 2] + drone_size
+            far = near + danger_dist
+            cx, cy, reach = threats[t, 0], threats[t, 1], far * SLACK + TINY
+            for k in range(n_seg):
+                if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], reach):
+                    continue  # surely D > R + s + d: adds 0
+                dist = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k])
+                if dist > far:
+                    continue
+                if dist < near:
+                    j2 = INF
+                    if stop_j2:
+                        break
+                else:
+                    j2 += far - dist
+            if j2 == INF and stop_j2:
+                break
         if j2 == INF and stop_j2:
-            break
-    if j2 == INF and stop_j2:
-        out[n, 0] = INF
-        return
-    # J1, length
-    j1 = _length(dx, dy, da)
-    # J4, smoothness in degrees at the interior points 1..K
-    for i in range(1, n_pts - 1):
-        ki, ko = k_in[i - 1], k_out[i]
-        ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
-        cross = abs(ux * vy - uy * vx)
-        dot = ux * vx + uy * vy
-        if not (dot > 0.0 and cross < dot * tan_turn):  # else surely below the threshold
-            turning = math.atan2(cross, dot) * RAD2DEG
-            if turning > turning_max:
-                j4 += turning
-        nu, nv, a_in, a_out = nxy[ki], nxy[ko], da[i - 1], da[i]
-        cross = abs(nu * a_out - a_in * nv)  # angle between (|u|, da_in) and (|v|, da_out)
-        dot = nu * nv + a_in * a_out
-        if not (dot > 0.0 and cross < dot * tan_climb):
-            climb = abs(math.atan2(a_out, nv) * RAD2DEG - math.atan2(a_in, nu) * RAD2DEG)
-            if climb > climb_max:
-                j4 += climb
-    out[n, 1], out[n, 2], out[n, 3], out[n, 4] = j1, j2, j3, j4
-    # cost = b1 J1 + b2 J2 + b3 J3 + b4 J4 (a zero weight drops its term)
-    out[n, 0] = weighted_sum(w_length, j1, w_threat, j2, w_altitude, j3, w_smooth, j4)
+            out[n, 0] = INF
+            continue
+        # J1, length
+        j1 = _length(dx, dy, da)
+        # J4, smoothness in degrees at the interior points 1..K
+        for i in range(1, n_pts - 1):
+            ki, ko = k_in[i - 1], k_out[i]
+            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            cross = abs(ux * vy - uy * vx)
+            dot = ux * vx + uy * vy
+            if not (dot > 0.0 and cross < dot * tan_turn):  # else surely below the threshold
+                turning = math.atan2(cross, dot) * RAD2DEG
+                if turning > turning_max:
+                    j4 += turning
+            nu, nv, a_in, a_out = nxy[ki], nxy[ko], da[i - 1], da[i]
+            cross = abs(nu * a_out - a_in * nv)  # angle between (|u|, da_in) and (|v|, da_out)
+            dot = nu * nv + a_in * a_out
+            if not (dot > 0.0 and cross < dot * tan_climb):
+                climb = abs(math.atan2(a_out, nv) * RAD2DEG - math.atan2(a_in, nu) * RAD2DEG)
+                if climb > climb_max:
+                    j4 += climb
+        out[n, 1], out[n, 2], out[n, 3], out[n, 4] = j1, j2, j3, j4
+        # cost = b1 J1 + b2 J2 + b3 J3 + b4 J4 (a zero weight drops its term)
+        out[n, 0] = weighted_sum(w_length, j1, w_threat, j2, w_altitude, j3, w_smooth, j4)
 
 
 @njit(cache=True)
 def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
                  drone_radius, beta_turn, beta_climb, full, out):
     """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm."""
-    work = scratch(x.shape[1])
-    for n in range(x.shape[0]):
-        paper_path(n, x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude,
-                   w_smooth, drone_radius, beta_turn, beta_climb, full, out, work)
+    paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
+               drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[1]))
 
 
 @njit(cache=True)
-def paper_path(n, x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
+def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
                drone_radius, beta_turn, beta_climb, full, out, work):
-    """``paper_kernel``'s path n, with the work arrays of ``scratch``."""
-    n_pts = x.shape[1]
+    """``paper_kernel`` with the caller's work arrays (``scratch``): nothing is allocated."""
+    n_paths, n_pts = x.shape
     n_seg = n_pts - 1
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
     a, dx, dy, da, nxy, k_in, k_out = work
-    f_sa = f_tr = f_ac = f_sm = 0.0
-    on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
-    # F_ac, eqs. (26)-(27): |h - h_bar| in [h_min, h_max], else inf
-    for p in range(1, n_pts - 1):
-        h = z[n, p]
-        if h >= zmin and h <= zmax:
-            f_ac += abs(h - mid)
-        else:
+    for n in range(n_paths):
+        f_sa = f_tr = f_ac = f_sm = 0.0
+        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
+        # F_ac, eqs. (26)-(27): |h - h_bar| in [h_min, h_max], else inf
+        for p in range(1, n_pts - 1):
+            h = z[n, p]
+            if h >= zmin and h <= zmax:
+                f_ac += abs(h - mid)
+            else:
+                f_ac = INF
+        if not on_map:
             f_ac = INF
-    if not on_map:
-        f_ac = INF
-    if f_ac == INF and w_altitude != 0.0 and not full:
-        out[n, 0] = INF
-        return
-    # F_sa, eqs. (23)-(24): inf if a segment comes within r_u + r_tau of a threat axis
-    for t in range(n_thr):
-        cx, cy, reach = threats[t, 0], threats[t, 1], threats[t, 2] + drone_radius
-        for k in range(n_seg):
-            if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1],
-                      reach * SLACK + TINY):
-                continue  # surely D > r_u + r_tau
-            if _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k]) <= reach:
-                f_sa = INF
+        if f_ac == INF and w_altitude != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # F_sa, eqs. (23)-(24): inf if a segment comes within r_u + r_tau of a threat axis
+        for t in range(n_thr):
+            cx, cy, reach = threats[t, 0], threats[t, 1], threats[t, 2] + drone_radius
+            for k in range(n_seg):
+                if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1],
+                          reach * SLACK + TINY):
+                    continue  # surely D > r_u + r_tau
+                if _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k]) <= reach:
+                    f_sa = INF
+                    break
+            if f_sa == INF:
                 break
-        if f_sa == INF:
-            break
-    if f_sa == INF and w_safety != 0.0 and not full:
-        out[n, 0] = INF
-        return
-    # F_tr, eq. (25)
-    f_tr = _length(dx, dy, da)
-    # F_sm, eq. (28): beta1 sum turning + beta2 sum |climb change|, in radians
-    turn_sum = climb_sum = 0.0
-    for i in range(1, n_pts - 1):
-        ki, ko = k_in[i - 1], k_out[i]
-        ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
-        turn_sum += math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
-        climb_sum += abs(math.atan2(da[i], nxy[ko]) - math.atan2(da[i - 1], nxy[ki]))
-    f_sm = beta_turn * turn_sum + beta_climb * climb_sum
-    out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
-    # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
-    out[n, 0] = weighted_sum(w_safety, f_sa, w_travel, f_tr, w_altitude, f_ac, w_smooth, f_sm)
+        if f_sa == INF and w_safety != 0.0 and not full:
+            out[n, 0] = INF
+            continue
+        # F_tr, eq. (25)
+        f_tr = _length(dx, dy, da)
+        # F_sm, eq. (28): beta1 sum turning + beta2 sum |climb change|, in radians
+        turn_sum = climb_sum = 0.0
+        for i in range(1, n_pts - 1):
+            ki, ko = k_in[i - 1], k_out[i]
+            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            turn_sum += math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
+            climb_sum += abs(math.atan2(da[i], nxy[ko]) - math.atan2(da[i - 1], nxy[ki]))
+        f_sm = beta_turn * turn_sum + beta_climb * climb_sum
+        out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
+        # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
+        out[n, 0] = weighted_sum(w_safety, f_sa, w_travel, f_tr, w_altitude, f_ac, w_smooth, f_sm)
 
 
 def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np.ndarray,
@@ -357,13 +357,15 @@ def spherical_paths(encoding, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
 def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray,
              work: tuple, spherical: bool, start: np.ndarray, end: np.ndarray, ncols: float,
              nrows: float, zlo: float, zhi: float, azimuth_from_y: bool, variant: int,
-             H: np.ndarray, threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> float:
+             H: np.ndarray, threats: np.ndarray, zmin: float, zmax: float,
+             cp: np.ndarray) -> float:
     """``evaluate`` of the one row X (1, D), with x, y, z (1, K+2), out (1, 5) and ``work``
     (``scratch(K + 2)``) as scratch: nothing is allocated per row.
 
     The same steps as ``TerrainProblem.evaluate`` on a swarm (each row is priced alone there
     too): the decoding, then the variant's kernel with ``full=False``; ``cp`` holds the
-    variant's four weights and then its other parameters, in the kernels' argument order.
+    variant's four weights and then its other parameters, in the kernels' argument order
+    (spso: then the two no-arctangent thresholds, computed once by ``row_kernel``).
     """
     if spherical:
         spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
@@ -374,10 +376,10 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
             x[0, j + 1], y[0, j + 1], z[0, j + 1] = X[0, 3 * j], X[0, 3 * j + 1], X[0, 3 * j + 2]
         x[0, k + 1], y[0, k + 1], z[0, k + 1] = end[0], end[1], end[2]
     if variant == 0:
-        spso_path(0, x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                  cp[6], cp[7], False, out, work)
+        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                  cp[6], cp[7], cp[8], cp[9], False, out, work)
     else:
-        paper_path(0, x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
                    cp[6], False, out, work)
     return out[0, 0]
 
@@ -424,10 +426,11 @@ def row_kernel(problem) -> tuple:
     encoding, p = problem.encoding, problem.cost_params
     if problem.cost == "spso":
         cp = [p.w_length, p.w_threat, p.w_altitude, p.w_smooth, p.drone_size,
-              p.danger_factor * p.drone_size, p.turning_max, p.climb_max]
+              p.danger_factor * p.drone_size, p.turning_max, p.climb_max,
+              _tan_below(float(p.turning_max)), _tan_below(float(p.climb_max))]
     else:
         cp = [p.w_safety, p.w_travel, p.w_altitude, p.w_smooth, p.drone_radius, p.beta_turn,
-              p.beta_climb, 0.0]
+              p.beta_climb, 0.0, 0.0, 0.0]
     spherical = encoding.name == "spherical"
     zlo, zhi = encoding.z_bounds
     zmin, zmax = problem.scenario.z_bounds
