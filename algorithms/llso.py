@@ -89,7 +89,7 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     # choose NL by roulette on exp(7 r_k) (docs/fidelity.md §L2, step 1)
-    k = roulette(level_probabilities(state.records, params.selection_pressure), rng)
+    k = choose_level(state.records, params.selection_pressure, rng)
     nl = params.level_pool[k]
     # partition: stable ascending sort, levels of LS ranks, the remainder in L_NL (step 2)
     order = stable_order(state.fitness)
@@ -210,6 +210,16 @@ def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:
     with np.errstate(under="ignore"):  # a vanishing weight is exactly 0
         z = np.exp(pressure * (records - records.max()))
     return z / z.sum()
+
+
+def choose_level(records: np.ndarray, pressure: float, rng: np.random.Generator) -> int:
+    """``roulette(level_probabilities(records, pressure), rng)``: the same draw and index
+    (tested bit for bit), numpy's exp between two compiled passes (``swarm_kernel``)."""
+    from uavbench.algorithms.swarm_kernel import level_shift, roulette_pick  # numba: first use
+
+    with np.errstate(under="ignore"):  # a vanishing weight is exactly 0
+        z = np.exp(level_shift(records, float(pressure)))
+    return roulette_pick(z, 1.0 - rng.random())
 
 
 def roulette(p: np.ndarray, rng: np.random.Generator) -> int:

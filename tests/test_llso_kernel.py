@@ -21,6 +21,7 @@ from uavbench.algorithms.swarm_kernel import (
     np_clip,
     np_maximum,
     np_minimum,
+    pairwise_sum,
     uniforms,
 )
 
@@ -129,3 +130,30 @@ def test_clip_matches_numpy_on_special_values() -> None:
         got = np_clip(x, lo, hi)
         assert (np.isnan(got) and np.isnan(expected) or got == expected) and \
             np.signbit(got) == np.signbit(expected), (x, lo, hi)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_choose_level_equals_the_numpy_roulette(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    size = int(rng.choice([1, 2, 3, 6, 7, 8, 9, 15, 16, 17, 127, 128, 129, 200, 300, 1000]))
+    records = rng.random(size) * float(rng.choice([1e-3, 1.0, 10.0, 1e300]))
+    if seed % 3 == 0:
+        records = np.round(records * 3) / 3            # ties
+    if seed % 5 == 0:
+        records[rng.random(size) < 0.5] = 0.0
+    pressure = float(rng.choice([0.0, 0.5, 7.0, 100.0]))
+    for draw in range(20):
+        fast, slow = np.random.default_rng(draw), np.random.default_rng(draw)
+        assert llso.choose_level(records, pressure, fast) == \
+            llso.roulette(llso.level_probabilities(records, pressure), slow)
+        assert fast.bit_generator.state == slow.bit_generator.state
+
+
+def test_pairwise_sum_is_numpys_sum() -> None:
+    rng = np.random.default_rng(7)
+    for n in [*range(1, 300), 511, 1000, 1031, 4096]:
+        a = rng.normal(size=n) * np.exp(rng.normal(size=n) * 20)
+        assert 0.0 + pairwise_sum(a, 0, n) == a.sum(), n
+    for n in (1, 5, 9, 130):
+        total = 0.0 + pairwise_sum(np.full(n, -0.0), 0, n)
+        assert total == 0.0 and np.signbit(total) == np.signbit(np.full(n, -0.0).sum())
