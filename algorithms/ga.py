@@ -87,7 +87,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     alpha = rng.uniform(-params.extra_range, 1.0 + params.extra_range, size=(nc // 2, dim))
     # mutation: nm parents drawn uniformly, ceil(mu D) genes each get sigma_j N(0, 1)
     mutant_of = rng.integers(0, n, size=nm)
-    keys, normals = mutation_draws(rng, nm, dim, int(np.ceil(params.mutation_rate * dim)))
+    keys, normals = mutation_draws(rng, nm, dim, math.ceil(params.mutation_rate * dim))
     return state, offspring(state.X, parents, alpha, mutant_of, keys, normals,
                             params.mutation_step, state.lower, state.upper)
 
@@ -122,7 +122,7 @@ def roulette_weights(fitness: np.ndarray, worst: float, pressure: float) -> np.n
     """P_i ~ exp(-beta J_i / J_worst), 0 for J_i = inf; uniform where no weight is positive."""
     finite = np.isfinite(fitness)
     all_finite = bool(finite.all())
-    if all_finite and np.isfinite(worst) and worst > 0:  # the masked path below, unmasked
+    if all_finite and math.isfinite(worst) and worst > 0:  # the masked path below, unmasked
         weights = np.exp(-pressure * fitness / worst)
         total = weights.sum()
         if total > 0:
@@ -225,14 +225,15 @@ def truncate(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
              f_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """``truncate_reference`` in one compiled pass (``ga_kernel.truncate_kernel``) where the
     population's costs are ascending (as ``tell`` keeps them), else the reference."""
-    from uavbench.algorithms.ga_kernel import is_ascending, truncate_kernel  # numba, lazily
+    from uavbench.algorithms.ga_kernel import truncate_kernel  # numba loads on first use
 
     c = np.ascontiguousarray
-    fitness, f_new = c(fitness, dtype=np.float64), c(f_new, dtype=np.float64)
-    if not is_ascending(fitness):
+    f_new = c(f_new, dtype=np.float64)
+    X_keep, f_keep, worst, ascending = truncate_kernel(
+        c(X, dtype=np.float64), c(fitness, dtype=np.float64), c(Y, dtype=np.float64), f_new,
+        np.argsort(f_new))
+    if not ascending:
         return truncate_reference(X, fitness, Y, f_new)
-    X_keep, f_keep, worst = truncate_kernel(c(X, dtype=np.float64), fitness,
-                                            c(Y, dtype=np.float64), f_new, np.argsort(f_new))
     return X_keep, f_keep, float(worst)
 
 

@@ -4,7 +4,8 @@ Each is tested bit for bit against the readable numpy reference it replaces
 (``ga.roulette_parents_reference``, ``ga.offspring_reference``, ``ga.truncate_reference``):
 the same float operations in the same order (``alpha x1 + (1 - alpha) x2`` as
 ``(alpha x1) + ((1 - alpha) x2)``; ``np.minimum(np.maximum(y, lo), hi)`` as two selects
-that return the bound on a tie, -0.0 vs 0.0 included; ``np.cumsum`` is a sequential sum), and the random numbers drawn by the caller with numpy.
+that return the bound on a tie, -0.0 vs 0.0 included; ``np.cumsum`` is a sequential sum),
+and the random numbers drawn by the caller with numpy.
 """
 
 from __future__ import annotations
@@ -165,10 +166,14 @@ def truncate_kernel(X, fitness, Y, f_new, order):
     of ``f_new`` (numpy's unstable sort): its runs of equal finite costs are put back in
     index order, which makes it the stable order; the stable order of the merge is then
     the merge of the two, the parents first on ties (an infinite child is never kept).
-    Returns (X, fitness) of the n kept and the largest finite cost of both (-inf: none).
+    Returns (X, fitness) of the n kept, the largest finite cost of both (-inf: none) and
+    whether ``fitness`` was ascending (if not, nothing else is computed).
     """
     n, dim = X.shape
     m = f_new.shape[0]
+    for i in range(n - 1):
+        if fitness[i + 1] < fitness[i]:
+            return np.empty((0, dim)), np.empty(0), -np.inf, False
     stable = order.copy()
     start = 0
     while start < m and f_new[stable[start]] < np.inf:  # each run of ties: by index
@@ -191,7 +196,7 @@ def truncate_kernel(X, fitness, Y, f_new, order):
             for d in range(dim):
                 Xk[k, d] = X[i, d]
             i += 1
-    return Xk, fk, _finite_max(f_new, _finite_max(fitness, -np.inf))
+    return Xk, fk, _finite_max(f_new, _finite_max(fitness, -np.inf)), True
 
 
 @njit(cache=True)
@@ -201,12 +206,3 @@ def _finite_max(f, worst):
         if f[k] > worst and f[k] < np.inf:
             worst = f[k]
     return worst
-
-
-@njit(cache=True)
-def is_ascending(f):
-    """True when no f[i + 1] < f[i] (the population's costs are sorted)."""
-    for i in range(f.shape[0] - 1):
-        if f[i + 1] < f[i]:
-            return False
-    return True
