@@ -10,8 +10,10 @@ level; a particle of level l >= 3 learns from one particle of each of two distin
 levels a < b, a particle of level 2 from two distinct particles of level 1 (the better one
 first); level 1 passes unchanged and is not re-evaluated (N - LS evaluations). Every
 exemplar sits in a better level, updated later or never, so all particles learn from the
-positions at the start of the generation: the levels are moved as vectorised blocks in the
-order NL..2 and evaluated in one batch, which equals the sequential code (docs/fidelity.md §L3).
+positions at the start of the generation: the levels are moved in one block in the order
+NL..2 and evaluated in one batch, which equals the sequential code (docs/fidelity.md §L3).
+The block is one compiled pass (``algorithms/swarm_kernel.py``); ``learn_reference`` is the
+readable numpy version it is tested against bit for bit.
 """
 
 from __future__ import annotations

@@ -11,7 +11,9 @@ halves; in each half particles are paired at random, the loser of a pair learns 
 winner and a phase-dependent attractor a_k, winners pass unchanged, and only losers are
 evaluated (N / 2 per generation). Phase 1 (t/T < tau1): a_k = the mean of half k; phase 2
 (t/T < tau2): the "excellent particles of both halves" (``phase2_exemplar``); phase 3: the
-global best.
+global best. The pairing and the loser update are one compiled pass
+(``algorithms/swarm_kernel.py``); ``learn_reference`` is the readable numpy version it is
+tested against bit for bit.
 """
 
 from __future__ import annotations
