@@ -44,15 +44,14 @@ def skip_taken(draws):
         for j in range(k):
             r = draws[i, j]
             for m in range(j + 1):  # ascending: each skip may expose the next
-                if r >= ordered[m]:
-                    r += 1
+                r += r >= ordered[m]
             out[i, j] = r
-            # insert r into the sorted values (insertion step)
-            m = j + 1
-            while m > 0 and ordered[m - 1] > r:
-                ordered[m] = ordered[m - 1]
-                m -= 1
-            ordered[m] = r
+            # insert r into the sorted values: one bubble pass, branch-free (random draws
+            # would mispredict an insertion's branches)
+            ordered[j + 1] = r
+            for m in range(j + 1, 0, -1):
+                a, b = ordered[m - 1], ordered[m]
+                ordered[m - 1], ordered[m] = min(a, b), max(a, b)
     return out
 
 

@@ -8,7 +8,7 @@ import pytest
 from uavbench.algorithms import de
 
 
-@pytest.mark.parametrize(("n", "k"), [(4, 3), (7, 3), (60, 3), (9, 2)])
+@pytest.mark.parametrize(("n", "k"), [(4, 3), (7, 3), (60, 3), (9, 2), (500, 3), (12, 5)])
 def test_compiled_skipping_equals_the_reference(n, k):
     fast = [de.distinct_others(np.random.default_rng(s), n, k) for s in range(20)]
     slow = [de.distinct_others_reference(np.random.default_rng(s), n, k) for s in range(20)]
