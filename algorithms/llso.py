@@ -108,7 +108,7 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     ``swarm_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
     """
-    from uavbench.algorithms.swarm_kernel import level_move, uniforms  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import level_move  # numba loads on first use
 
     n, dim = state.X.shape
     size = n // nl  # LS
@@ -118,7 +118,7 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     q2 = rng.integers(0, size - 1, size=m)
     l1, l2 = rng.integers(0, high1), rng.integers(0, high2)
     m1, m2 = rng.integers(0, size, size=m), rng.integers(0, size, size=m)
-    R = uniforms(rng, (3, m, dim))  # r1, r2, r3: three consecutive (m, D) draws
+    R = rng.random((3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
     w = state.w if params.harmonised else 1.0
     return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,
                       float(w), float(params.phi), state.lower, state.upper)

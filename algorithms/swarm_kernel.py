@@ -23,9 +23,6 @@ references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
 
 from __future__ import annotations
 
-import math
-import threading
-
 import numpy as np
 from numba import njit
 
@@ -245,16 +242,3 @@ def roulette_pick(z, u):
         if not c[k] < target:
             return k
     return z.shape[0] - 1
-
-
-_SCRATCH = threading.local()
-
-
-def uniforms(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
-    """``rng.random(shape)`` drawn into a reused buffer: the same numbers as a fresh array,
-    without its allocation; valid until the next call in this thread."""
-    count = math.prod(shape)
-    buffer = getattr(_SCRATCH, "buffer", None)
-    if buffer is None or buffer.shape[0] < count:
-        buffer = _SCRATCH.buffer = np.empty(count)
-    return rng.random(out=buffer[:count].reshape(shape))

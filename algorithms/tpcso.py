@@ -106,12 +106,12 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     ``swarm_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); each half's permutation is the one ``compete`` draws.
     """
-    from uavbench.algorithms.swarm_kernel import pair_move, uniforms  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import pair_move  # numba loads on first use
 
     first, second = state.halves
     perm0, perm1 = rng.permutation(first), rng.permutation(second)
     m = first.shape[0] // 2 + second.shape[0] // 2
-    R = uniforms(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
+    R = rng.random((3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
     w = state.w if params.harmonised else 1.0
     return pair_move(state.X, state.V, state.fitness, perm0, perm1, attractors, R, float(w),
                      float(params.phi), state.lower, state.upper)

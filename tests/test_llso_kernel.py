@@ -22,7 +22,6 @@ from uavbench.algorithms.swarm_kernel import (
     np_maximum,
     np_minimum,
     pairwise_sum,
-    uniforms,
 )
 
 SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
@@ -112,12 +111,10 @@ def test_absorb_equals_the_numpy_scatter(seed: int) -> None:
     assert not np.shares_memory(got[0], X) and not np.shares_memory(got[1], J)
 
 
-def test_uniforms_are_the_fresh_draws() -> None:
+def test_one_joint_draw_is_the_three_draws() -> None:
     a, b = np.random.default_rng(5), np.random.default_rng(5)
     for shape in [(3, 4, 5), (3, 450, 30), (3, 1, 1), (3, 375, 30)]:
-        got = uniforms(a, shape).copy()
-        expected = np.stack([b.random(shape[1:]) for _ in range(shape[0])])
-        assert _same(got, expected)
+        assert _same(a.random(shape), np.stack([b.random(shape[1:]) for _ in range(3)]))
     assert a.bit_generator.state == b.bit_generator.state
 
 
