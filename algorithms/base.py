@@ -102,8 +102,10 @@ class Algorithm:
 
 def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
                    n: int) -> np.ndarray:
-    """Eq. (7)/(8): 1_N (U - L) o R + 1_N L, with R ~ U[0, 1)^(n x D)."""
-    return lower + (upper - lower) * rng.random((n, lower.shape[0]))
+    """Eq. (7)/(8): 1_N (U - L) o R + 1_N L, with R ~ U[0, 1)^(n x D) (``rng.random``'s)."""
+    from uavbench.algorithms.uniform import uniform  # numba loads on first use
+
+    return lower + (upper - lower) * uniform(rng, (n, lower.shape[0]))
 
 
 def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

@@ -40,6 +40,7 @@ from uavbench.algorithms.base import (
     improve_personal_best,
     uniform_in_box,
 )
+from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -114,8 +115,9 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def draw_pair(rng: np.random.Generator, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """R1 then R2 ~ U[0, 1)^shape (eq. 15) in one call: the same numbers as two calls, since
-    ``Generator.random`` fills its output in order, one draw per element."""
-    R = rng.random((2, *shape))
+    ``Generator.random`` fills its output in order, one draw per element (``uniform``: the
+    same numbers, faster)."""
+    R = uniform(rng, (2, *shape))
     return R[0], R[1]
 
 

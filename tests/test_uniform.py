@@ -1,0 +1,37 @@
+"""``algorithms.uniform``: numpy's ``Generator.random`` numbers and state, computed faster."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms.uniform import SMALL, uniform
+
+
+@pytest.mark.parametrize("shape", [SMALL, SMALL + 1, SMALL + 2, SMALL + 3, (500, 30),
+                                   (2, 500, 30), (7, 1001), 100_003, 5, (0, 30)])
+@pytest.mark.parametrize("seed", [0, 1, 2**63 - 1])
+def test_the_same_numbers_and_the_same_state_as_numpy(seed, shape):
+    ours, numpy = np.random.default_rng(seed), np.random.default_rng(seed)
+    ours.standard_normal(3), numpy.standard_normal(3)  # not at the stream's start
+    ours.integers(0, 7, 5), numpy.integers(0, 7, 5)  # a buffered 32-bit draw pending
+    x, y = uniform(ours, shape), numpy.random(shape)
+    assert x.dtype == np.float64 and x.shape == y.shape and x.flags.c_contiguous
+    assert np.array_equal(x, y)
+    assert ours.bit_generator.state == numpy.bit_generator.state
+    assert ours.integers(0, 2**40) == numpy.integers(0, 2**40)  # and they go on in step
+
+
+def test_other_bit_generators_use_numpy_itself():
+    ours = np.random.Generator(np.random.MT19937(4))
+    numpy = np.random.Generator(np.random.MT19937(4))
+    assert np.array_equal(uniform(ours, (3000,)), numpy.random(3000))
+    assert ours.random() == numpy.random()
+
+
+def test_a_run_of_the_suite_draws_what_numpy_draws():
+    from uavbench.experiments.seeding import run_rng
+
+    ours, numpy = run_rng(3, "pso", "s1"), run_rng(3, "pso", "s1")
+    for _ in range(4):
+        assert np.array_equal(uniform(ours, (2, 500, 30)), numpy.random((2, 500, 30)))
