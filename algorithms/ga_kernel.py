@@ -106,6 +106,7 @@ def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
     step = np.empty(dim)
     chosen = np.empty(genes, dtype=np.int64)  # the row's `genes` smallest keys, ascending
     candidates = np.empty(dim, dtype=np.int64)
+    key, index = np.empty(genes + 1), np.empty(genes + 1, dtype=np.int64)  # _smallest's scratch
     below = 3.0 * genes / dim  # keys are U[0, 1): ~3 genes candidates below, rarely < genes
     tie = False
     for i in range(m):  # Gaussian mutation of `genes` distinct coordinates (YPEA101 Mutate)
@@ -118,7 +119,7 @@ def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
             for d in range(dim):
                 candidates[d] = d
             count = dim
-        tie |= _smallest(keys[i], candidates[:count], chosen)
+        tie |= _smallest(keys[i], candidates, count, chosen, key, index)
         step[:] = 0.0
         for g in range(genes):
             j = chosen[g]
@@ -130,31 +131,29 @@ def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
 
 
 @njit(cache=True)
-def _smallest(keys, candidates, chosen):
-    """chosen <- the candidates of the len(chosen) smallest keys, ascending (an insertion
-    pass); True when a key ties with one of them (argsort's order is then its own)."""
+def _smallest(keys, candidates, count, chosen, key, index):
+    """chosen <- the first ``count`` candidates' len(chosen) smallest keys, ascending; True
+    when a key ties with one of them (argsort's order is then its own). ``key``, ``index``:
+    scratch of len(chosen) + 1.
+
+    Each candidate enters behind the kept ones and bubbles forward by compare-and-swap,
+    branch-free (random keys would mispredict an insertion's branches); the one left
+    behind the kept ones is dropped.
+    """
     genes = chosen.shape[0]
     tie = False
-    found = 0
-    for c in range(candidates.shape[0] if genes > 0 else 0):
-        d = candidates[c]
-        key = keys[d]
-        if found == genes:
-            last = keys[chosen[genes - 1]]
-            if key > last:
-                continue
-            if key == last:
-                tie = True
-                continue
-        else:
-            found += 1
-        pos = found - 1
-        while pos > 0 and keys[chosen[pos - 1]] > key:
-            chosen[pos] = chosen[pos - 1]
-            pos -= 1
-        if pos > 0 and keys[chosen[pos - 1]] == key:
-            tie = True
-        chosen[pos] = d
+    for c in range(count if genes > 0 else 0):
+        top = c if c < genes else genes
+        key[top], index[top] = keys[candidates[c]], candidates[c]
+        for g in range(top, 0, -1):
+            a, b = key[g - 1], key[g]
+            tie |= a == b
+            swap = b < a
+            i, j = index[g - 1], index[g]
+            key[g - 1], key[g] = (b if swap else a), (a if swap else b)
+            index[g - 1], index[g] = (j if swap else i), (i if swap else j)
+    for g in range(genes):
+        chosen[g] = index[g]
     return tie
 
 
