@@ -195,20 +195,62 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
               f"{result.evaluations / wall:10.0f} {wrapped.seconds / wall:8.0%} "
               f"{result.evaluations_discarded:10d} {result.best_f:12.2f}")
         if algorithm.sweep is not None and key == "spso":
-            compiled, compiled_wall = timed(run, algorithm, algorithm.Params(), target, budget,
-                                            run_rng(0, key, problem.name), 1000, True)
+            (compiled, compiled_wall), in_loop = _timed_sweeps(
+                timed, run, algorithm, algorithm.Params(), target, budget,
+                run_rng(0, key, problem.name), 1000, True)
+            moves = _move_seconds(algorithm.Params(), target, compiled.iterations)
             same = compiled.best_f == result.best_f and \
                 np.array_equal(compiled.best_x, result.best_x)
             print(f"  {algorithm.label + ' compiled loop':24s} {compiled_wall:8.3f} "
                   f"{compiled.evaluations:8d} {compiled.evaluations / compiled_wall:10.0f} "
-                  f"{'(fused)':>8s} {compiled.evaluations_discarded:10d} "
+                  f"{(in_loop - moves) / compiled_wall:7.0%}* "
+                  f"{compiled.evaluations_discarded:10d} "
                   f"{compiled.best_f:12.2f}  x{wall / compiled_wall:.2f} faster, "
                   f"{'same' if same else 'DIFFERENT'} numbers")
     print("  in cost: share of the wall time inside the cost; the rest is the optimizer's"
           " own work.\n  discarded: rows moved speculatively and thrown away unseen by SPSO's"
           " asynchronous best and DE's in-place replacement (both exact).\n  compiled loop:"
           " run(..., row_kernels=True), the asynchronous best priced row by row through the"
-          " problem's compiled cost (algorithms/pso_kernel.py); its cost and moves are one loop\n")
+          " problem's compiled cost (algorithms/pso_kernel.py); its cost and moves are one loop:"
+          "\n  * its in-cost share is the loop's time less the same number of moves timed apart\n")
+
+
+def _timed_sweeps(fn, *args):
+    """fn(*args) and the seconds spent in ``pso_kernel.async_terrain_sweep`` meanwhile."""
+    from uavbench.algorithms import pso_kernel
+
+    original, spent = pso_kernel.async_terrain_sweep, [0.0]
+
+    def sweep(*inputs):
+        t0 = time.perf_counter()
+        out = original(*inputs)
+        spent[0] += time.perf_counter() - t0
+        return out
+
+    pso_kernel.async_terrain_sweep = sweep
+    try:
+        return fn(*args), spent[0]
+    finally:
+        pso_kernel.async_terrain_sweep = original
+
+
+def _move_seconds(params, problem, iterations: int) -> float:
+    """Seconds for ``iterations`` compiled moves (eqs. 15-18) of an N x D swarm alone."""
+    from uavbench.algorithms.pso_kernel import move_kernel
+
+    rng = np.random.default_rng(0)
+    lower, upper = (np.asarray(b, dtype=np.float64) for b in problem.bounds)
+    n, dim = params.population_size, lower.shape[0]
+    X = lower + (upper - lower) * rng.random((n, dim))
+    V, R1, R2 = np.zeros((n, dim)), rng.random((n, dim)), rng.random((n, dim))
+    vmax, best = params.velocity_fraction * (upper - lower), X[0].copy()
+    move = lambda: move_kernel(X, V, X, R1, R2, best, 0.9, params.cognitive,  # noqa: E731
+                               params.social, vmax, lower, upper, params.boundary == "mirror")
+    move()
+    t0 = time.perf_counter()
+    for _ in range(iterations):
+        move()
+    return time.perf_counter() - t0
 
 
 def _fields(problem, data_dir: str | None) -> dict:
