@@ -94,7 +94,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         c = rng.standard_cauchy(state.best_x.shape[0])
         return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
-        R1, R2 = rng.random(state.X.shape), rng.random(state.X.shape)
+        R1, R2 = rng.random((2, *state.X.shape))  # = two consecutive draws of X's shape
         V, X = pso.move(params, state, R1, R2, slice(None))
         return evolve(state, pending_V=V), X
     # even iteration: DE/rand/1/bin on the personal-best archive, clipped (docs/fidelity.md §H2)

@@ -81,12 +81,12 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     n = state.X.shape[0]
     if state.cursor == 0:  # a new generation: all its donors and randoms, drawn up front
         donors, scale, cross = draw_generation(params, n, state.X.shape[1], rng)
-        state = evolve(state, donors=donors, scale=scale, cross=cross)
+    else:
+        donors, scale, cross = state.donors, state.scale, state.cross
     # generational: the whole generation; in place: every target not yet settled
     rows = slice(0, n) if params.replacement == "generational" else slice(state.cursor, n)
-    U = trial_vectors(state.X, rows, state.donors, state.scale, state.cross,
-                      state.lower, state.upper)
-    return evolve(state, pending=rows), U
+    U = trial_vectors(state.X, rows, donors, scale, cross, state.lower, state.upper)
+    return evolve(state, donors=donors, scale=scale, cross=cross, pending=rows), U
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
@@ -175,8 +175,9 @@ def trial_vectors(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndar
 
     start, stop, _ = rows.indices(X.shape[0])
     c = np.ascontiguousarray
-    return trial_kernel(c(X), start, stop, c(donors, dtype=np.int64), c(scale), c(cross),
-                        c(lower), c(upper))
+    # a broadcast scale (one F for all, as ACVDEPSO's) is read in place, not copied out
+    return trial_kernel(c(X), start, stop, c(donors, dtype=np.int64),
+                        np.asarray(scale, dtype=np.float64), c(cross), c(lower), c(upper))
 
 
 def trial_vectors_reference(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,

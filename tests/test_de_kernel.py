@@ -81,3 +81,18 @@ def test_compiled_settling_equals_the_reference(strict, in_place, n, start):
         assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
         assert fast[2:] == ref[2:] and fast[2] >= 1
         assert not np.shares_memory(fast[0], P) and not np.shares_memory(fast[1], J)
+
+
+def test_compiled_trials_read_a_broadcast_scale_in_place():
+    rng = np.random.default_rng(4)
+    n, dim = 50, 7
+    lower, upper = np.full(dim, -2.0), np.full(dim, 3.0)
+    X = lower + (upper - lower) * rng.random((n, dim))
+    donors = de.distinct_others(rng, n, 3)
+    cross = de.binomial_mask(rng, n, dim, 0.9)
+    for F in (0.5, 1.7):
+        scale = np.broadcast_to(F, (n, dim))  # read-only, zero strides (ACVDEPSO's F)
+        for rows in (slice(None), slice(20, 50)):
+            U = de.trial_vectors(X, rows, donors, scale, cross, lower, upper)
+            ref = de.trial_vectors_reference(X, rows, donors, scale, cross, lower, upper)
+            assert np.array_equal(U, ref) and np.array_equal(np.signbit(U), np.signbit(ref))
