@@ -120,19 +120,26 @@ def running_worst(worst: float, fitness: np.ndarray) -> float:
 
 def roulette_weights(fitness: np.ndarray, worst: float, pressure: float) -> np.ndarray:
     """P_i ~ exp(-beta J_i / J_worst), 0 for J_i = inf; uniform where no weight is positive."""
-    finite = np.isfinite(fitness)
-    all_finite = bool(finite.all())
-    if all_finite and math.isfinite(worst) and worst > 0:  # the masked path below, unmasked
+    weights, total = roulette_terms(fitness, worst, pressure)
+    return weights / total
+
+
+def roulette_terms(fitness: np.ndarray, worst: float,
+                   pressure: float) -> tuple[np.ndarray, float]:
+    """``roulette_weights`` as (weights, their sum): P = weights / sum."""
+    if pressure > 0 and math.isfinite(worst) and worst > 0:
+        # the masked path below, unmasked: an infinite cost's exp(-inf) is its weight 0
         weights = np.exp(-pressure * fitness / worst)
         total = weights.sum()
         if total > 0:
-            return weights / total
+            return weights, total
+    finite = np.isfinite(fitness)
     weights = np.zeros(fitness.shape[0])
     if np.isfinite(worst) and worst > 0:
         weights[finite] = np.exp(-pressure * fitness[finite] / worst)
     if not weights.sum() > 0:  # no finite cost or J_worst <= 0: uniform over the finite ones
         weights = finite.astype(np.float64) if finite.any() else np.ones(fitness.shape[0])
-    return weights / weights.sum()
+    return weights, weights.sum()
 
 
 def select(params: Params, fitness: np.ndarray, worst: float, count: int,
@@ -146,16 +153,17 @@ def select(params: Params, fitness: np.ndarray, worst: float, count: int,
         return np.argpartition(keys, params.tournament_size - 1, axis=1)[
             :, : params.tournament_size].min(axis=1)
     # roulette wheel: the first i with cumsum(P)_i >= r, r ~ U(0, 1]
-    return roulette_parents(roulette_weights(fitness, worst, params.selection_pressure),
-                            rng.random(count))
+    weights, total = roulette_terms(fitness, worst, params.selection_pressure)
+    return roulette_parents(weights, rng.random(count), total)
 
 
-def roulette_parents(P: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """``roulette_parents_reference`` in one compiled pass (``ga_kernel.roulette_kernel``)."""
+def roulette_parents(P: np.ndarray, r: np.ndarray, total: float = 1.0) -> np.ndarray:
+    """``roulette_parents_reference`` of P / total in one compiled pass
+    (``ga_kernel.roulette_kernel``; the division is exact for total = 1)."""
     from uavbench.algorithms.ga_kernel import roulette_kernel  # numba loads on first use
 
     return roulette_kernel(np.ascontiguousarray(P, dtype=np.float64),
-                           np.ascontiguousarray(r, dtype=np.float64))
+                           np.ascontiguousarray(r, dtype=np.float64), float(total))
 
 
 def roulette_parents_reference(P: np.ndarray, r: np.ndarray) -> np.ndarray:

@@ -15,19 +15,20 @@ from numba import njit
 
 
 @njit(cache=True)
-def roulette_kernel(P, r):
-    """Parents of the roulette wheel: the first i with cumsum(P)_i >= (1 - r) cumsum(P)_-1.
+def roulette_kernel(weights, r, total):
+    """Parents of the roulette wheel: the first i with cumsum(P)_i >= (1 - r) cumsum(P)_-1,
+    P = weights / total.
 
     ``np.minimum(np.searchsorted(c, v, side="left"), n - 1)`` with ``c = np.cumsum(P)`` and
     ``v = (1 - r) c[-1]``: the leftmost i with c[i] >= v, found in a table of n equal-width
     buckets of [0, c[-1]] (an exact bracket, then a short scan: one c entry per bucket on
     average, whatever the weights, since the v are uniform).
     """
-    n = P.shape[0]
+    n = weights.shape[0]
     c = np.empty(n)
-    c[0] = P[0]
-    for i in range(1, n):  # np.cumsum: a sequential sum
-        c[i] = c[i - 1] + P[i]
+    c[0] = weights[0] / total
+    for i in range(1, n):  # np.cumsum of weights / total: a sequential sum
+        c[i] = c[i - 1] + weights[i] / total
     top = c[n - 1]
     out = np.empty(r.shape[0], dtype=np.int64)
     width = top / n

@@ -133,3 +133,23 @@ def test_roulette_weights_fast_path_equals_the_masked_one(fitness):
     f = rng.random(500) * 100
     assert _same(ga.roulette_weights(f, 100.0, 8.0),
                  np.exp(-8.0 * f / 100.0) / np.exp(-8.0 * f / 100.0).sum())
+
+
+@pytest.mark.parametrize("kind", ["smooth", "inf", "allinf", "nonpositive"])
+def test_roulette_select_equals_the_reference_wheel(kind):
+    rng = np.random.default_rng(9)
+    params = ga.Params()
+    for _ in range(10):
+        fitness = np.sort(rng.random(500)) * 100 + 1.0
+        worst = float(fitness[-1])
+        if kind == "inf":
+            fitness[400:] = np.inf
+        if kind == "allinf":
+            fitness[:], worst = np.inf, -np.inf
+        if kind == "nonpositive":
+            fitness, worst = fitness - 200.0, -99.0
+        seed = int(rng.integers(1 << 30))
+        picks = ga.select(params, fitness, worst, 350, np.random.default_rng(seed))
+        P = ga.roulette_weights(fitness, worst, params.selection_pressure)
+        ref = ga.roulette_parents_reference(P, np.random.default_rng(seed).random(350))
+        assert _same(picks, ref)
