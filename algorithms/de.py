@@ -148,8 +148,24 @@ def draw_generation(params: Params, n: int, dim: int,
     return donors, scale, binomial_mask(rng, n, dim, params.crossover_rate)
 
 
-def binomial_mask(rng: np.random.Generator, n: int, dim: int, rate: float) -> np.ndarray:
-    """Binomial crossover: the mutant where U[0,1) <= CR, and at j_rand (docs/fidelity.md §D1)."""
+def binomial_mask(rng: np.random.Generator, n: int, dim: int,
+                  rate: float | np.ndarray) -> np.ndarray:
+    """Binomial crossover: the mutant where U[0,1) <= CR, and at j_rand (docs/fidelity.md §D1).
+
+    One CR for all: ``binomial_mask_reference`` in one compiled pass
+    (``de_kernel.mask_kernel``); a CR per row or entry (SHADE's): the reference itself.
+    """
+    if np.ndim(rate) != 0:
+        return binomial_mask_reference(rng, n, dim, rate)
+    from uavbench.algorithms.de_kernel import mask_kernel  # numba loads on first use
+
+    U = rng.random((n, dim))
+    return mask_kernel(U, float(rate), rng.integers(0, dim, size=n))
+
+
+def binomial_mask_reference(rng: np.random.Generator, n: int, dim: int,
+                            rate: float | np.ndarray) -> np.ndarray:
+    """The readable binomial mask: U[0,1) (n, D) <= CR, then True at j_rand (n,)."""
     cross = rng.random((n, dim)) <= rate
     cross[np.arange(n), rng.integers(0, dim, size=n)] = True
     return cross

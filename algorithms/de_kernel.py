@@ -1,9 +1,9 @@
 """Compiled inner loops of DE/rand/1/bin (``algorithms/de.py``), one pass each, no temporaries.
 
 Each is tested bit for bit against the readable numpy reference it replaces
-(``de.trial_vectors_reference``, ``de.distinct_others_reference``, ``de.settle_reference``):
-the same float operations in the same order, and the random numbers drawn by the caller with
-numpy.
+(``de.trial_vectors_reference``, ``de.distinct_others_reference``, ``de.settle_reference``,
+``de.binomial_mask_reference``): the same float operations in the same order, and the random
+numbers drawn by the caller with numpy.
 """
 
 from __future__ import annotations
@@ -87,3 +87,15 @@ def settle_kernel(P, J, U, f_trials, start, donors, in_place, strict):
         if f_trials[i] < f_trials[first]:
             first = i
     return P, J, kept, first
+
+
+@njit(cache=True)
+def mask_kernel(U, rate, j_rand):
+    """The binomial crossover mask: U[i, d] <= CR, and True at d = j_rand[i]."""
+    n, dim = U.shape
+    cross = np.empty((n, dim), dtype=np.bool_)
+    for i in range(n):
+        for d in range(dim):
+            cross[i, d] = U[i, d] <= rate
+        cross[i, j_rand[i]] = True
+    return cross

@@ -96,3 +96,19 @@ def test_compiled_trials_read_a_broadcast_scale_in_place():
             U = de.trial_vectors(X, rows, donors, scale, cross, lower, upper)
             ref = de.trial_vectors_reference(X, rows, donors, scale, cross, lower, upper)
             assert np.array_equal(U, ref) and np.array_equal(np.signbit(U), np.signbit(ref))
+
+
+@pytest.mark.parametrize("rate", [0.0, 0.2, 0.9, 1.0, np.float64(0.5), 1, "rows"])
+@pytest.mark.parametrize(("n", "dim"), [(500, 30), (1, 1), (7, 3)])
+def test_compiled_binomial_mask_equals_the_reference(rate, n, dim):
+    if rate == "rows":  # a CR per row (SHADE's): the reference path
+        rate = np.random.default_rng(0).random((n, 1))
+    for seed in range(5):
+        fast = de.binomial_mask(np.random.default_rng(seed), n, dim, rate)
+        ref = de.binomial_mask_reference(np.random.default_rng(seed), n, dim, rate)
+        assert fast.dtype == ref.dtype == np.bool_ and np.array_equal(fast, ref)
+        rng = np.random.default_rng(seed)  # and the generator is left where it was
+        de.binomial_mask(rng, n, dim, rate)
+        again = np.random.default_rng(seed)
+        de.binomial_mask_reference(again, n, dim, rate)
+        assert rng.random() == again.random()
