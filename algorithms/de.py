@@ -191,9 +191,10 @@ def trial_vectors(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndar
 
     start, stop, _ = rows.indices(X.shape[0])
     c = np.ascontiguousarray
-    # a broadcast scale (one F for all, as ACVDEPSO's) is read in place, not copied out
-    return trial_kernel(c(X), start, stop, c(donors, dtype=np.int64),
-                        np.asarray(scale, dtype=np.float64), c(cross), c(lower), c(upper))
+    # (a broadcast scale, ACVDEPSO's one F, is copied out: the kernel's contiguous loop
+    # is faster than its strided one by more than the copy)
+    return trial_kernel(c(X), start, stop, c(donors, dtype=np.int64), c(scale), c(cross),
+                        c(lower), c(upper))
 
 
 def trial_vectors_reference(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,

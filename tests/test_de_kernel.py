@@ -83,7 +83,7 @@ def test_compiled_settling_equals_the_reference(strict, in_place, n, start):
         assert not np.shares_memory(fast[0], P) and not np.shares_memory(fast[1], J)
 
 
-def test_compiled_trials_read_a_broadcast_scale_in_place():
+def test_compiled_trials_of_a_broadcast_scale_equal_the_reference():
     rng = np.random.default_rng(4)
     n, dim = 50, 7
     lower, upper = np.full(dim, -2.0), np.full(dim, 3.0)
