@@ -33,6 +33,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask, distinct_others, trial_vectors
+from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_positive_int, check_range
 
 
@@ -94,7 +95,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         c = rng.standard_cauchy(state.best_x.shape[0])
         return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
-        R1, R2 = rng.random((2, *state.X.shape))  # = two consecutive draws of X's shape
+        R1, R2 = uniform(rng, (2, *state.X.shape))  # = two consecutive draws of X's shape
         V, X = pso.move(params, state, R1, R2, slice(None))
         return evolve(state, pending_V=V), X
     # even iteration: DE/rand/1/bin on the personal-best archive, clipped (docs/fidelity.md §H2)

@@ -32,6 +32,7 @@ from uavbench.algorithms.base import (
     first_best,
     uniform_in_box,
 )
+from uavbench.algorithms.uniform import uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -144,7 +145,7 @@ def draw_generation(params: Params, n: int, dim: int,
     # donors a, b, c distinct and != i (DE/rand/1)
     donors = distinct_others(rng, n, 3)
     # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
-    scale = rng.uniform(params.scale_min, params.scale_max, size=(n, dim))
+    scale = uniform_between(rng, params.scale_min, params.scale_max, (n, dim))
     return donors, scale, binomial_mask(rng, n, dim, params.crossover_rate)
 
 
@@ -159,7 +160,7 @@ def binomial_mask(rng: np.random.Generator, n: int, dim: int,
         return binomial_mask_reference(rng, n, dim, rate)
     from uavbench.algorithms.de_kernel import mask_kernel  # numba loads on first use
 
-    U = rng.random((n, dim))
+    U = uniform(rng, (n, dim))
     return mask_kernel(U, float(rate), rng.integers(0, dim, size=n))
 
 

@@ -30,6 +30,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
+from uavbench.algorithms.uniform import uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -84,7 +85,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     n, dim = state.X.shape
     # crossover: nc / 2 roulette-selected couples, two children each
     parents = select(params, state.fitness, state.worst, 2 * (nc // 2), rng)
-    alpha = rng.uniform(-params.extra_range, 1.0 + params.extra_range, size=(nc // 2, dim))
+    alpha = uniform_between(rng, -params.extra_range, 1.0 + params.extra_range, (nc // 2, dim))
     # mutation: nm parents drawn uniformly, ceil(mu D) genes each get sigma_j N(0, 1)
     mutant_of = rng.integers(0, n, size=nm)
     keys, normals = mutation_draws(rng, nm, dim, math.ceil(params.mutation_rate * dim))
@@ -149,7 +150,7 @@ def select(params: Params, fitness: np.ndarray, worst: float, count: int,
     if params.selection == "random":
         return rng.integers(0, n, size=count)
     if params.selection == "tournament":  # best of m distinct, drawn uniformly (sorted pop.)
-        keys = rng.random((count, n))
+        keys = uniform(rng, (count, n))
         return np.argpartition(keys, params.tournament_size - 1, axis=1)[
             :, : params.tournament_size].min(axis=1)
     # roulette wheel: the first i with cumsum(P)_i >= r, r ~ U(0, 1]
@@ -187,7 +188,7 @@ def gaussian_mutation(X: np.ndarray, genes: int, sigma: np.ndarray,
 def mutation_draws(rng: np.random.Generator, m: int, dim: int,
                    genes: int) -> tuple[np.ndarray, np.ndarray]:
     """The mutation's randoms, in this order: sort keys (m, D), then N(0, 1) steps (m, genes)."""
-    return rng.random((m, dim)), rng.standard_normal((m, genes))
+    return uniform(rng, (m, dim)), rng.standard_normal((m, genes))
 
 
 def mutate(X: np.ndarray, keys: np.ndarray, normals: np.ndarray,

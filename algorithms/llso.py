@@ -33,6 +33,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
+from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_bool, check_positive_int, check_range
 
 
@@ -118,7 +119,7 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     q2 = rng.integers(0, size - 1, size=m)
     l1, l2 = rng.integers(0, high1), rng.integers(0, high2)
     m1, m2 = rng.integers(0, size, size=m), rng.integers(0, size, size=m)
-    R = rng.random((3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
+    R = uniform(rng, (3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
     w = state.w if params.harmonised else 1.0
     return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,
                       float(w), float(params.phi), state.lower, state.upper)

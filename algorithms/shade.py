@@ -46,6 +46,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask
+from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_positive_int
 
 SCALE_SPREAD = 0.1     # SHADE: F_i = randc(M_F,r, 0.1), a Cauchy of scale 0.1
@@ -212,7 +213,7 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
     picks = rng.random(n)  # x_pbest: uniform among the pbest_count best (draw_pbest)
     draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
     # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
-    rand, jrand = rng.random((n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
+    rand, jrand = uniform(rng, (n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
     return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
                                      pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand,
                                      state.lower, state.upper)

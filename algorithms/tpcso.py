@@ -32,6 +32,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
+from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_bool, check_choice, check_positive_int, check_range
 
 
@@ -111,7 +112,7 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     first, second = state.halves
     perm0, perm1 = rng.permutation(first), rng.permutation(second)
     m = first.shape[0] // 2 + second.shape[0] // 2
-    R = rng.random((3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
+    R = uniform(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
     w = state.w if params.harmonised else 1.0
     return pair_move(state.X, state.V, state.fitness, perm0, perm1, attractors, R, float(w),
                      float(params.phi), state.lower, state.upper)

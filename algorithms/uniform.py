@@ -116,3 +116,13 @@ def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarra
     full["state"]["state"] = (int(hi) << 64) | int(lo)
     bit_generator.state = full
     return out
+
+
+def uniform_between(rng: np.random.Generator, low: float, high: float,
+                    shape: int | tuple[int, ...]) -> np.ndarray:
+    """``rng.uniform(low, high, shape)`` for scalar bounds: low + (high - low) u, the same
+    float operations as numpy's ``random_uniform`` on the same u."""
+    low, high = float(low), float(high)
+    if not np.isfinite(high - low):
+        return rng.uniform(low, high, shape)  # numpy's own error
+    return low + (high - low) * uniform(rng, shape)

@@ -35,3 +35,14 @@ def test_a_run_of_the_suite_draws_what_numpy_draws():
     ours, numpy = run_rng(3, "pso", "s1"), run_rng(3, "pso", "s1")
     for _ in range(4):
         assert np.array_equal(uniform(ours, (2, 500, 30)), numpy.random((2, 500, 30)))
+
+
+@pytest.mark.parametrize(("low", "high"), [(0.2, 0.8), (-0.4, 1.4), (1.0, 1.0), (-3, 7)])
+def test_uniform_between_is_numpys_uniform(low, high):
+    from uavbench.algorithms.uniform import uniform_between
+
+    ours, numpy = np.random.default_rng(11), np.random.default_rng(11)
+    for shape in ((500, 30), (250, 30), 10):
+        assert np.array_equal(uniform_between(ours, low, high, shape),
+                              numpy.uniform(low, high, shape))
+    assert ours.bit_generator.state == numpy.bit_generator.state
