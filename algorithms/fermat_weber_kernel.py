@@ -8,7 +8,7 @@ same float operations in the same order, each numpy call replaced by a loop that
   squares of columns ``l, l+2, l+4, ...``, eight columns at a time as
   ``acc = s_k + (s_{k+2} + (s_{k+4} + (s_{k+6} + acc)))``, then the leftover columns one
   pair at a time, and the row is ``0 + (lane_0 + lane_1)``;
-- ``a.sum()`` on a contiguous vector: ``0 + pairwise_sum(a)`` (numpy's pairwise summation: eight
+- ``a.sum()`` on a contiguous vector: ``numpy_sum.vector_sum`` (numpy's pairwise summation: eight
   accumulators up to 128 items, halves of a multiple of eight above);
 - ``inv @ P``: numpy hands a C-contiguous (p, D) matrix with D >= 2 to BLAS dgemv and, when
   D == 1, the (p,) @ (p,) product to ddot; numba's ``np.dot`` makes the same calls (to
@@ -25,78 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def block_sum(a, lo, n):
-    """numpy's pairwise-sum leaf for ``a[lo:lo + n]``, n <= 128: eight accumulators."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[lo + i]
-        return res
-    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-    i = 8
-    while i < n - (n % 8):
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@njit(cache=True)
-def pairwise_sum(a, lo, n):
-    """numpy's pairwise sum of ``a[lo:lo + n]`` (numpy/_core/src/umath/loops_utils.h.src).
-
-    Above 128 items numpy sums the halves ``n2 = n // 2 - (n // 2) % 8`` and ``n - n2``
-    recursively and adds them; this walks the same tree with an explicit stack (numba's
-    cache mishandles recursive functions, numba issue #6061).
-    """
-    if n <= 128:
-        return block_sum(a, lo, n)
-    los = np.empty(64, np.int64)
-    ns = np.empty(64, np.int64)
-    lefts = np.empty(64)
-    right_pending = np.zeros(64, np.bool_)
-    top = 0
-    los[0], ns[0], right_pending[0] = lo, n, False
-    while True:
-        # descend to the leftmost leaf of the frame on top
-        while ns[top] > 128:
-            half = ns[top] // 2 - (ns[top] // 2) % 8
-            top += 1
-            los[top], ns[top], right_pending[top] = los[top - 1], half, False
-        value = block_sum(a, los[top], ns[top])
-        top -= 1
-        # climb: a finished left half starts its right half, a finished right half adds up
-        while top >= 0:
-            half = ns[top] // 2 - (ns[top] // 2) % 8
-            if not right_pending[top]:
-                lefts[top], right_pending[top] = value, True
-                los[top + 1], ns[top + 1] = los[top] + half, ns[top] - half
-                top += 1
-                right_pending[top] = False
-                break
-            value = lefts[top] + value
-            top -= 1
-        if top < 0:
-            return value
-
-
-@njit(cache=True)
-def vector_sum(a):
-    """``a.sum()`` for a contiguous float64 vector: the identity 0 plus the pairwise sum."""
-    return 0.0 + pairwise_sum(a, 0, a.size)
+from uavbench.algorithms.numpy_sum import vector_sum
 
 
 @njit(cache=True)

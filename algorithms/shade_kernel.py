@@ -4,7 +4,7 @@ Each is tested bit for bit against the readable numpy reference it replaces
 (``shade.sample_cr_reference``, ``shade.sample_f_reference``, ``shade.trials_reference``,
 ``shade.tell_generation_reference``, ``np.sum``; ``tests/test_shade_kernel.py``): the same float
 operations in the same order, and the random numbers drawn by the caller with numpy.
-Sums are numpy's pairwise summation (``pairwise_sum``); the first rows of a stable order
+Sums are numpy's (``numpy_sum.vector_sum``); the first rows of a stable order
 are selected, not sorted (``smallest``).
 """
 
@@ -15,67 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-BLOCK = 128  # numpy's PW_BLOCKSIZE: below it one 8-way unrolled loop, above it a split
-
-
-@njit(cache=True)
-def _block(a, start, n):
-    """numpy's pairwise_sum of a[start:start + n] for n <= BLOCK (umath loops_utils.h)."""
-    if n < 8:
-        res = 0.0
-        for i in range(start, start + n):
-            res += a[i]
-        return res
-    r = a[start:start + 8].copy()
-    stop = n - n % 8
-    for i in range(8, stop, 8):
-        for j in range(8):
-            r[j] += a[start + i + j]
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-    for i in range(stop, n):
-        res += a[start + i]
-    return res
-
-
-@njit(cache=True)
-def _half(n):
-    """numpy's split point: n / 2 rounded down to a multiple of the unroll factor 8."""
-    half = n // 2
-    return half - half % 8
-
-
-@njit(cache=True)
-def _pairwise(a, start, n):
-    """numpy's recursive pairwise_sum, sum(left half) + sum(right half) above BLOCK, as a
-    loop over an explicit stack (a cached recursive numba function does not reload)."""
-    starts, sizes = np.empty(64, dtype=np.int64), np.empty(64, dtype=np.int64)
-    left, waiting = np.empty(64), np.zeros(64, dtype=np.bool_)  # left sum done, right due
-    top, starts[0], sizes[0] = 0, start, n
-    while True:
-        if sizes[top] > BLOCK:  # descend into the left half
-            starts[top + 1], sizes[top + 1] = starts[top], _half(sizes[top])
-            top += 1
-            waiting[top] = False
-            continue
-        v = _block(a, starts[top], sizes[top])
-        top -= 1
-        while top >= 0 and waiting[top]:  # both halves done: left + right, upwards
-            v = left[top] + v
-            top -= 1
-        if top < 0:
-            return v
-        left[top], waiting[top] = v, True  # then the right half
-        half = _half(sizes[top])
-        starts[top + 1], sizes[top + 1] = starts[top] + half, sizes[top] - half
-        top += 1
-        waiting[top] = False
-
-
-@njit(cache=True)
-def pairwise_sum(a):
-    """np.sum(a) of a contiguous 1-D float64 array: the add identity 0.0, then pairwise."""
-    return 0.0 + _pairwise(a, 0, a.shape[0])
-
+from uavbench.algorithms.numpy_sum import vector_sum
 
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
 
@@ -169,22 +109,22 @@ def _weights(f_old, f_new):
     if k > 0:
         return infinite / k
     delta = np.abs(f_old - f_new)
-    return delta / pairwise_sum(delta)
+    return delta / vector_sum(delta)
 
 
 @njit(cache=True)
 def _lehmer(values, weights, denominator):
     """mean_WL = sum w S^2 / sum w S (L-SHADE), the denominator given."""
-    return pairwise_sum(weights * (values * values)) / denominator
+    return vector_sum(weights * (values * values)) / denominator
 
 
 @njit(cache=True)
 def _update_memory(M_F, M_CR, terminal, k, S_F, S_CR, weights, averaged):
     """``shade.update_memory`` on copies; entry k written (the slot's advance is the caller's)."""
     M_F, M_CR, terminal = M_F.copy(), M_CR.copy(), terminal.copy()
-    new_f = _lehmer(S_F, weights, pairwise_sum(weights * S_F))
+    new_f = _lehmer(S_F, weights, vector_sum(weights * S_F))
     M_F[k] = (new_f + M_F[k]) / 2.0 if averaged else new_f
-    cross = pairwise_sum(weights * S_CR)
+    cross = vector_sum(weights * S_CR)
     if terminal[k] or S_CR.max() == 0.0 or cross == 0.0:
         terminal[k] = True
     else:

@@ -26,6 +26,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uavbench.algorithms.numpy_sum import vector_sum
+
 
 @njit(cache=True)
 def np_maximum(a: float, b: float) -> float:
@@ -162,59 +164,6 @@ def absorb(X, J, rows, Xr, Jr):
 
 
 @njit(cache=True)
-def _pairwise_block(a, start, n):
-    """numpy's pairwise sum of a[start:start + n] for n <= 128: a plain loop below 8 terms,
-    8 running sums up to 128 (``pairwise_sum`` in numpy's loops_utils)."""
-    if n < 8:
-        res = -0.0
-        for i in range(start, start + n):
-            res += a[i]
-        return res
-    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
-    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
-    i = 8
-    while i < n - n % 8:
-        b = start + i
-        r0, r1, r2, r3 = r0 + a[b], r1 + a[b + 1], r2 + a[b + 2], r3 + a[b + 3]
-        r4, r5, r6, r7 = r4 + a[b + 4], r5 + a[b + 5], r6 + a[b + 6], r7 + a[b + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    for k in range(start + i, start + n):
-        res += a[k]
-    return res
-
-
-@njit(cache=True)
-def pairwise_sum(a, start, n):
-    """numpy's pairwise sum of a[start:start + n]: above 128 terms, the sum of the halves
-    (the first a multiple of 8). Without recursion (numba's cache cannot hold a recursive
-    function): a post-order walk with explicit stacks."""
-    if n <= 128:
-        return _pairwise_block(a, start, n)
-    starts, sizes = np.empty(256, np.int64), np.empty(256, np.int64)
-    split, sums = np.empty(256, np.bool_), np.empty(256)
-    starts[0], sizes[0], split[0] = start, n, False
-    top, held = 1, 0
-    while top > 0:
-        top -= 1
-        s, m = starts[top], sizes[top]
-        if m <= 128:
-            sums[held] = _pairwise_block(a, s, m)
-            held += 1
-        elif split[top]:  # both halves done: left + right
-            held -= 1
-            sums[held - 1] = sums[held - 1] + sums[held]
-        else:
-            half = m // 2
-            half -= half % 8
-            split[top] = True  # revisit after the halves (the left half is popped first)
-            starts[top + 1], sizes[top + 1], split[top + 1] = s + half, m - half, False
-            starts[top + 2], sizes[top + 2], split[top + 2] = s, half, False
-            top += 3
-    return sums[0]
-
-
-@njit(cache=True)
 def level_shift(records, pressure):
     """pressure * (r - max r), the exponent of ``llso.level_probabilities`` (docs/fidelity.md
     §L2, step 1)."""
@@ -230,7 +179,7 @@ def roulette_pick(z, u):
     """``llso.roulette(z / z.sum(), rng)`` given u = 1 - r: the first k with c_k >= u c_K,
     c the running sum of the probabilities (``np.sum``: 0 + the pairwise sum; ``np.cumsum``
     and ``np.searchsorted`` on a non-decreasing c: in order)."""
-    total = 0.0 + pairwise_sum(z, 0, z.shape[0])
+    total = vector_sum(z)
     c = np.empty_like(z)
     run = 0.0
     for k in range(z.shape[0]):

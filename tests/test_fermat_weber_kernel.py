@@ -45,14 +45,6 @@ def test_row_square_norms_equal_einsum(dim):
         assert _same(d, np.einsum("ij,ij->i", diff, diff))
 
 
-def test_vector_sum_equals_numpy_pairwise_sum():
-    rng = np.random.default_rng(1)
-    sizes = [*range(1, 300), 1000, 1023, 1024, 1031, 4096, 8192, 8193, 20_001]
-    for n in sizes:
-        a = rng.uniform(size=n) * 10.0 ** rng.uniform(-8, 8, size=n)
-        assert kernel.vector_sum(a) == a.sum(), n
-
-
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
 def test_weighted_point_sum_equals_matmul(dim):
     # numpy's (p,) @ (p, D) goes to BLAS (dgemv; ddot when D == 1), numba's np.dot too;

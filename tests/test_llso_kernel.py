@@ -21,7 +21,6 @@ from uavbench.algorithms.swarm_kernel import (
     np_clip,
     np_maximum,
     np_minimum,
-    pairwise_sum,
 )
 
 SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
@@ -144,13 +143,3 @@ def test_choose_level_equals_the_numpy_roulette(seed: int) -> None:
         assert llso.choose_level(records, pressure, fast) == \
             llso.roulette(llso.level_probabilities(records, pressure), slow)
         assert fast.bit_generator.state == slow.bit_generator.state
-
-
-def test_pairwise_sum_is_numpys_sum() -> None:
-    rng = np.random.default_rng(7)
-    for n in [*range(1, 300), 511, 1000, 1031, 4096]:
-        a = rng.normal(size=n) * np.exp(rng.normal(size=n) * 20)
-        assert 0.0 + pairwise_sum(a, 0, n) == a.sum(), n
-    for n in (1, 5, 9, 130):
-        total = 0.0 + pairwise_sum(np.full(n, -0.0), 0, n)
-        assert total == 0.0 and np.signbit(total) == np.signbit(np.full(n, -0.0).sum())

@@ -11,7 +11,7 @@ import yaml
 
 from uavbench.algorithms import jso, lshade, shade
 from uavbench.algorithms.base import stable_order
-from uavbench.algorithms.shade_kernel import pairwise_sum, smallest
+from uavbench.algorithms.shade_kernel import smallest
 from uavbench.experiments.runner import Budget, run
 from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
@@ -56,16 +56,6 @@ def _state(rng, n, dim, archive, memory_size=5, ties=False, infinite=0.0):
                    slot=int(rng.integers(0, memory_size - 1)),
                    memory_f=rng.random(memory_size), memory_cr=rng.random(memory_size),
                    cr_terminal=rng.random(memory_size) < 0.3)
-
-
-def test_pairwise_sum_is_numpy_sum():
-    rng = np.random.default_rng(0)
-    for n in [*range(0, 300), 511, 512, 513, 1000, 1024, 1031, 2047, 4099]:
-        for _ in range(3):
-            a = rng.standard_normal(n) * 10.0 ** rng.integers(-8, 8, n)
-            assert pairwise_sum(a) == np.sum(a), n
-    for a in (np.array([-0.0]), np.full(9, -0.0), np.array([np.inf, 1.0]), np.empty(0)):
-        assert _same(pairwise_sum(a), np.sum(a))
 
 
 def test_smallest_is_the_head_of_the_stable_order():

@@ -1,0 +1,38 @@
+"""``algorithms.numpy_sum``: numpy's float64 vector sum, compiled, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavbench.algorithms.numpy_sum import pairwise_sum, vector_sum
+
+
+def _same(a: float, b: float) -> bool:
+    """Equal, NaN where NaN, and the same sign bit (so +0 is not -0)."""
+    return (a == b or (np.isnan(a) and np.isnan(b))) and np.signbit(a) == np.signbit(b)
+
+
+def test_vector_sum_is_numpys_sum_for_every_tree_shape():
+    rng = np.random.default_rng(0)
+    sizes = [*range(0, 300), 511, 512, 513, 1000, 1023, 1024, 1031, 2047, 4096, 4099, 8193,
+             20_001]
+    for n in sizes:
+        for scale in (rng.uniform(-8, 8, n), rng.normal(size=n) * 20):
+            a = rng.standard_normal(n) * 10.0 ** scale  # wide magnitudes: order shows
+            assert vector_sum(a) == a.sum(), n
+
+
+def test_special_values_and_signed_zeros():
+    for a in (np.array([-0.0]), np.full(9, -0.0), np.full(130, -0.0), np.array([np.inf, 1.0]),
+              np.array([np.inf, -np.inf]), np.array([np.nan, 1.0]), np.empty(0)):
+        with np.errstate(invalid="ignore"):  # inf - inf
+            assert _same(vector_sum(a), np.sum(a))
+    # the inner pairwise sum keeps -0.0 (numpy adds its identity 0 only outside)
+    assert np.signbit(pairwise_sum(np.full(5, -0.0), 0, 5))
+
+
+def test_a_slice_is_summed_as_numpy_sums_that_slice():
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal(3000) * 10.0 ** rng.uniform(-8, 8, 3000)
+    for start, n in ((0, 3000), (7, 129), (100, 1031), (2999, 1), (5, 0)):
+        assert 0.0 + pairwise_sum(a, start, n) == a[start:start + n].sum()
