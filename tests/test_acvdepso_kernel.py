@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bits import same_bits
 
 from uavbench.algorithms import acvdepso
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.dtype == b.dtype and a.shape == b.shape and \
-        np.array_equal(a, b, equal_nan=True) and np.array_equal(np.signbit(a), np.signbit(b))
 
 
 def _costs(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -33,8 +29,8 @@ def test_compiled_personal_bests_equal_the_reference(move, n, dim):
         ref = acvdepso.improve_reference(X, Y, Xp, Jp, f, move)
         assert (fast[0] is None) == (ref[0] is None) == (not move)
         if move:
-            assert _same(fast[0], ref[0]) and not np.shares_memory(fast[0], X)
-        assert _same(fast[1], ref[1]) and _same(fast[2], ref[2]) and fast[3] == ref[3]
+            assert same_bits(fast[0], ref[0]) and not np.shares_memory(fast[0], X)
+        assert same_bits(fast[1], ref[1]) and same_bits(fast[2], ref[2]) and fast[3] == ref[3]
         assert not np.shares_memory(fast[1], Xp) and not np.shares_memory(fast[2], Jp)
 
 
@@ -53,4 +49,4 @@ def test_compiled_cauchy_step_equals_the_reference():
             fast = acvdepso.cauchy_step(g, scale, c, lower, upper)
             with np.errstate(invalid="ignore"):
                 ref = acvdepso.cauchy_step_reference(g, scale, c, lower, upper)
-            assert _same(fast, ref)
+            assert same_bits(fast, ref)

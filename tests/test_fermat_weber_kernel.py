@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bits import same_bits
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
 from uavbench.algorithms.fermat_weber import (
@@ -24,12 +25,6 @@ def test_this_machine_takes_the_compiled_steps():
     assert _kernel_agrees()
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal bits: shapes, values (NaN where NaN) and the signs of zeros."""
-    return (a.shape == b.shape and np.array_equal(a, b, equal_nan=True)
-            and np.array_equal(np.signbit(a), np.signbit(b)))
-
-
 def _points(rng: np.random.Generator, p: int, dim: int) -> np.ndarray:
     return rng.normal(size=(p, dim)) * 10.0 ** rng.uniform(-4, 4)
 
@@ -42,7 +37,7 @@ def test_row_square_norms_equal_einsum(dim):
         diff = P - F
         d = np.empty(p)
         kernel.row_square_norms(P, F, d)
-        assert _same(d, np.einsum("ij,ij->i", diff, diff))
+        assert same_bits(d, np.einsum("ij,ij->i", diff, diff))
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
@@ -54,7 +49,7 @@ def test_weighted_point_sum_equals_matmul(dim):
         P, w = _points(rng, p, dim), rng.uniform(0.0, 1.0, size=p)
         out = np.empty(dim)
         kernel.weighted_point_sum(w, P, out)
-        assert _same(out, w @ P), (p, dim)
+        assert same_bits(out, w @ P), (p, dim)
 
 
 def _case(rng: np.random.Generator, trial: int):
@@ -86,7 +81,7 @@ def test_geometric_median_equals_the_reference():
         with np.errstate(all="ignore"):
             ours = geometric_median(P, weights, iterations, start, tol)
             reference = geometric_median_reference(P, weights, iterations, start, tol)
-        assert _same(ours, reference), trial
+        assert same_bits(ours, reference), trial
 
 
 def test_fwlpso_shape_and_the_early_exit():
@@ -96,9 +91,9 @@ def test_fwlpso_shape_and_the_early_exit():
         P = rng.uniform(0.0, 100.0, size=(25, 30))
         for start in (None, P[3].copy(), rng.uniform(0.0, 100.0, size=30)):
             ours = geometric_median(P, None, 25, start, 1e-10)
-            assert _same(ours, geometric_median_reference(P, None, 25, start, 1e-10))
+            assert same_bits(ours, geometric_median_reference(P, None, 25, start, 1e-10))
     P = rng.uniform(size=(5, 4))
-    assert _same(geometric_median(P, None, 25, P[2], 1e-12), P[2])
+    assert same_bits(geometric_median(P, None, 25, P[2], 1e-12), P[2])
 
 
 def test_other_layouts_take_the_reference():
@@ -106,9 +101,9 @@ def test_other_layouts_take_the_reference():
     P = np.asfortranarray(rng.normal(size=(20, 6)))
     strided = rng.normal(size=(20, 12))[:, ::2]
     for points in (P, strided, P.tolist()):
-        assert _same(geometric_median(points), geometric_median_reference(points))
+        assert same_bits(geometric_median(points), geometric_median_reference(points))
     # a start numpy broadcasts against the points
-    assert _same(geometric_median(P, start=np.zeros(1)),
+    assert same_bits(geometric_median(P, start=np.zeros(1)),
                  geometric_median_reference(P, start=np.zeros(1)))
 
 

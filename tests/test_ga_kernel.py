@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bits import same_bits
 
 from uavbench.algorithms import ga
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.dtype == b.dtype and np.array_equal(a, b) and \
-        np.array_equal(np.signbit(a), np.signbit(b))
 
 
 def _weights(rng: np.random.Generator, n: int, kind: str) -> np.ndarray:
@@ -32,14 +28,14 @@ def test_compiled_roulette_equals_the_reference(n, kind):
         P = _weights(rng, n, kind)
         r = rng.random(350)
         r[:4] = [0.0, 0.5, np.nextafter(1.0, 0.0), 1.0 - P[0]]  # the ends, an exact edge
-        assert _same(ga.roulette_parents(P, r), ga.roulette_parents_reference(P, r))
+        assert same_bits(ga.roulette_parents(P, r), ga.roulette_parents_reference(P, r))
 
 
 def test_compiled_roulette_without_buckets_equals_the_reference():
     rng = np.random.default_rng(1)
     for P in (np.zeros(9), np.array([0.0, 0.0, 1e-320]), np.array([0.0, np.inf, 1.0])):
         r = rng.random(40)
-        assert _same(ga.roulette_parents(P, r), ga.roulette_parents_reference(P, r))
+        assert same_bits(ga.roulette_parents(P, r), ga.roulette_parents_reference(P, r))
 
 
 def _generation(rng: np.random.Generator, n: int, dim: int, nc: int, nm: int, genes: int):
@@ -62,7 +58,7 @@ def test_compiled_offspring_equal_the_reference(n, dim, nc, nm, genes):
     for _ in range(10):
         args = _generation(rng, n, dim, nc, nm, genes)
         fast, ref = ga.offspring(*args), ga.offspring_reference(*args)
-        assert fast.shape == (2 * (nc // 2) + nm, dim) and _same(fast, ref)
+        assert fast.shape == (2 * (nc // 2) + nm, dim) and same_bits(fast, ref)
 
 
 def test_offspring_with_tied_keys_are_the_reference():
@@ -73,14 +69,14 @@ def test_offspring_with_tied_keys_are_the_reference():
     keys[0] = 0.0             # a row of equal keys
     keys[1, :4] = np.inf      # infinite keys
     args = (X, parents, alpha, mutant_of, keys, normals, step, lower, upper)
-    assert _same(ga.offspring(*args), ga.offspring_reference(*args))
+    assert same_bits(ga.offspring(*args), ga.offspring_reference(*args))
 
 
 def test_gaussian_mutation_is_mutate_of_its_draws():
     rng, again = np.random.default_rng(2), np.random.default_rng(2)
     X, sigma = np.random.default_rng(0).random((20, 6)), np.linspace(0.1, 0.6, 6)
     keys, normals = ga.mutation_draws(again, 20, 6, 2)
-    assert _same(ga.gaussian_mutation(X, 2, sigma, rng), ga.mutate(X, keys, normals, sigma))
+    assert same_bits(ga.gaussian_mutation(X, 2, sigma, rng), ga.mutate(X, keys, normals, sigma))
 
 
 def _costs(rng: np.random.Generator, m: int, kind: str) -> np.ndarray:
@@ -105,7 +101,7 @@ def test_compiled_truncation_equals_the_reference(kind, n, m, dim):
         f_new = _costs(rng, m, kind)
         X, Y = rng.random((n, dim)), rng.random((m, dim))
         fast, ref = ga.truncate(X, fitness, Y, f_new), ga.truncate_reference(X, fitness, Y, f_new)
-        assert _same(fast[0], ref[0]) and _same(fast[1], ref[1]) and fast[2] == ref[2]
+        assert same_bits(fast[0], ref[0]) and same_bits(fast[1], ref[1]) and fast[2] == ref[2]
 
 
 def test_truncation_of_an_unsorted_population_is_the_reference():
@@ -113,7 +109,7 @@ def test_truncation_of_an_unsorted_population_is_the_reference():
     fitness, f_new = np.array([3.0, 1.0, 2.0]), np.array([1.0, 0.5])
     X, Y = rng.random((3, 2)), rng.random((2, 2))
     fast, ref = ga.truncate(X, fitness, Y, f_new), ga.truncate_reference(X, fitness, Y, f_new)
-    assert _same(fast[0], ref[0]) and _same(fast[1], ref[1]) and fast[2] == ref[2]
+    assert same_bits(fast[0], ref[0]) and same_bits(fast[1], ref[1]) and fast[2] == ref[2]
 
 
 @pytest.mark.parametrize("fitness", [np.array([1.0, 2.0, np.inf]), np.full(3, np.inf),
@@ -129,9 +125,9 @@ def test_roulette_weights_fast_path_equals_the_masked_one(fitness):
                 ref[finite] = np.exp(-pressure * fitness[finite] / worst)
             if not ref.sum() > 0:
                 ref = finite.astype(np.float64) if finite.any() else np.ones(3)
-            assert _same(w, ref / ref.sum())
+            assert same_bits(w, ref / ref.sum())
     f = rng.random(500) * 100
-    assert _same(ga.roulette_weights(f, 100.0, 8.0),
+    assert same_bits(ga.roulette_weights(f, 100.0, 8.0),
                  np.exp(-8.0 * f / 100.0) / np.exp(-8.0 * f / 100.0).sum())
 
 
@@ -152,4 +148,4 @@ def test_roulette_select_equals_the_reference_wheel(kind):
         picks = ga.select(params, fitness, worst, 350, np.random.default_rng(seed))
         P = ga.roulette_weights(fitness, worst, params.selection_pressure)
         ref = ga.roulette_parents_reference(P, np.random.default_rng(seed).random(350))
-        assert _same(picks, ref)
+        assert same_bits(picks, ref)

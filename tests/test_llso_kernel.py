@@ -13,6 +13,7 @@ import itertools
 
 import numpy as np
 import pytest
+from bits import SPECIAL, same_bits
 
 from uavbench.algorithms import llso
 from uavbench.algorithms.base import stable_order
@@ -22,14 +23,6 @@ from uavbench.algorithms.swarm_kernel import (
     np_maximum,
     np_minimum,
 )
-
-SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal arrays, NaN where NaN, and the same sign bits (so +0 is not -0)."""
-    return (a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
-            and np.array_equal(np.signbit(a), np.signbit(b)))
 
 
 def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
@@ -50,7 +43,7 @@ def _both(params: llso.Params, state: llso.State, nl: int, seed: int) -> None:
     fast = llso.learn(params, state, order, nl, fast_rng)
     slow = llso.learn_reference(params, state, order, nl, slow_rng)
     for a, b in zip(fast, slow, strict=True):
-        assert _same(a, b)
+        assert same_bits(a, b)
     assert fast_rng.bit_generator.state == slow_rng.bit_generator.state
 
 
@@ -106,14 +99,14 @@ def test_absorb_equals_the_numpy_scatter(seed: int) -> None:
     P[rows], F[rows] = Xr, Jr
     got = absorb(X, J, rows, Xr, Jr)
     for a, b in zip(got, (P, F), strict=True):
-        assert _same(a, b)
+        assert same_bits(a, b)
     assert not np.shares_memory(got[0], X) and not np.shares_memory(got[1], J)
 
 
 def test_one_joint_draw_is_the_three_draws() -> None:
     a, b = np.random.default_rng(5), np.random.default_rng(5)
     for shape in [(3, 4, 5), (3, 450, 30), (3, 1, 1), (3, 375, 30)]:
-        assert _same(a.random(shape), np.stack([b.random(shape[1:]) for _ in range(3)]))
+        assert same_bits(a.random(shape), np.stack([b.random(shape[1:]) for _ in range(3)]))
     assert a.bit_generator.state == b.bit_generator.state
 
 

@@ -3,13 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from bits import same_bits
 
 from uavbench.algorithms.numpy_sum import pairwise_sum, vector_sum
-
-
-def _same(a: float, b: float) -> bool:
-    """Equal, NaN where NaN, and the same sign bit (so +0 is not -0)."""
-    return (a == b or (np.isnan(a) and np.isnan(b))) and np.signbit(a) == np.signbit(b)
 
 
 def test_vector_sum_is_numpys_sum_for_every_tree_shape():
@@ -26,7 +22,7 @@ def test_special_values_and_signed_zeros():
     for a in (np.array([-0.0]), np.full(9, -0.0), np.full(130, -0.0), np.array([np.inf, 1.0]),
               np.array([np.inf, -np.inf]), np.array([np.nan, 1.0]), np.empty(0)):
         with np.errstate(invalid="ignore"):  # inf - inf
-            assert _same(vector_sum(a), np.sum(a))
+            assert same_bits(vector_sum(a), np.sum(a))
     # the inner pairwise sum keeps -0.0 (numpy adds its identity 0 only outside)
     assert np.signbit(pairwise_sum(np.full(5, -0.0), 0, 5))
 

@@ -8,6 +8,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 import yaml
+from bits import same_bits
 
 from uavbench.algorithms import jso, lshade, shade
 from uavbench.algorithms.base import stable_order
@@ -17,21 +18,11 @@ from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
 
 
-def _same(a, b) -> bool:
-    """Equal values, dtypes and shapes; floats equal bit for bit (signed zeros, infs)."""
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype != b.dtype or a.shape != b.shape:
-        return False
-    if a.dtype.kind == "f":
-        return bool(np.array_equal(a.view(np.int64), b.view(np.int64)))
-    return bool(np.array_equal(a, b))
-
-
 def _same_state(a, b) -> None:
     for f in fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
         if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
-            assert x is not None and y is not None and _same(x, y), f.name
+            assert x is not None and y is not None and same_bits(x, y), f.name
         else:
             assert type(x) is type(y) and (x == y or x != x and y != y), f.name
 
@@ -67,7 +58,7 @@ def test_smallest_is_the_head_of_the_stable_order():
         if trial % 2:  # ties, signed zeros, infinities
             a = np.round(a * rng.integers(1, 20), 0) * rng.choice([-1.0, 1.0], n)
             a[rng.random(n) < 0.2] = np.inf
-        assert _same(smallest(a, count), np.sort(stable_order(a)[:count]))
+        assert same_bits(smallest(a, count), np.sort(stable_order(a)[:count]))
 
 
 @pytest.mark.parametrize("seed", range(30))
@@ -81,7 +72,7 @@ def test_compiled_sampling_equals_the_reference(seed):
                        (lambda g, m: shade.sample_cr(g, m, terminal),
                         lambda g, m: shade.sample_cr_reference(g, m, terminal))):
         a, b = np.random.default_rng(seed + 7), np.random.default_rng(seed + 7)
-        assert _same(fast(a, mean), slow(b, mean))
+        assert same_bits(fast(a, mean), slow(b, mean))
         assert a.random() == b.random()  # the same draws consumed
 
 
@@ -90,7 +81,7 @@ def test_compiled_cross_rates_clip_as_numpy():
 
     z = np.array([-0.0, 0.0, np.nan, -1.0, 2.0, 0.5, 1.0, np.inf, -np.inf])
     for terminal in (np.zeros(9, dtype=bool), np.arange(9) % 2 == 0):
-        assert _same(cross_rates(z, terminal), np.where(terminal, 0.0, np.clip(z, 0.0, 1.0)))
+        assert same_bits(cross_rates(z, terminal), np.where(terminal, 0.0, np.clip(z, 0.0, 1.0)))
 
 
 def test_pbest_count_equals_the_array_form():
@@ -116,7 +107,7 @@ def test_compiled_trials_equal_the_reference(seed):
     fast, slow = np.random.default_rng(seed + 100), np.random.default_rng(seed + 100)
     U = shade.trials(fast, state, F, Fw, CR, p)
     ref = shade.trials_reference(slow, state, F, Fw, CR, p)
-    assert _same(U, ref)
+    assert same_bits(U, ref)
     assert fast.random() == slow.random()  # the same draws consumed
 
 
@@ -188,7 +179,7 @@ def test_whole_runs_equal_the_reference_path(name, budget, monkeypatch):
     for seed in range(3):
         fast = _run(algorithm.ALGORITHM, params, problem, budget, seed, False, monkeypatch)
         slow = _run(algorithm.ALGORITHM, params, problem, budget, seed, True, monkeypatch)
-        assert _same(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
+        assert same_bits(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
         assert fast.curve.equals(slow.curve)
 
 
@@ -206,5 +197,5 @@ def test_terrain_runs_equal_the_reference_path(name, monkeypatch):
                 monkeypatch)
     slow = _run(algorithm.ALGORITHM, params, problem, Budget(iterations=40), 0, True,
                 monkeypatch)
-    assert _same(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
+    assert same_bits(fast.best_x, slow.best_x) and fast.best_f == slow.best_f
     assert fast.curve.equals(slow.curve)

@@ -10,16 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bits import SPECIAL, same_bits
 
 from uavbench.algorithms import tpcso
-
-SPECIAL = [-np.inf, -1e308, -1.0, -0.0, 0.0, 5e-324, 1.0, 1e308, np.inf, np.nan]
-
-
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal arrays, NaN where NaN, and the same sign bits (so +0 is not -0)."""
-    return (a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
-            and np.array_equal(np.signbit(a), np.signbit(b)))
 
 
 def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
@@ -42,7 +35,7 @@ def _both(params: tpcso.Params, state: tpcso.State, current: int, seed: int) -> 
     fast = tpcso.learn(params, state, attractors, fast_rng)
     slow = tpcso.learn_reference(params, state, attractors, slow_rng)
     for a, b in zip(fast, slow, strict=True):
-        assert _same(a, b)
+        assert same_bits(a, b)
     assert fast_rng.bit_generator.state == slow_rng.bit_generator.state
 
 
@@ -96,5 +89,5 @@ def test_phase_attractors_equal_the_numpy_reference(seed: int, exemplar: str) ->
                         best_x=X[1], halves=state.halves, initialised=True)
     params = tpcso.Params(population_size=n, phase2_exemplar=exemplar, top_q=min(3, n // 2))
     for current in (1, 2, 3):
-        assert _same(tpcso.phase_attractors(params, state, current),
+        assert same_bits(tpcso.phase_attractors(params, state, current),
                      tpcso.phase_attractors_reference(params, state, current))
