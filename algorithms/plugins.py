@@ -211,6 +211,7 @@ def _check(name: str, loaded: Any) -> Algorithm:
     return loaded
 
 
+@functools.cache  # one metadata lookup per distribution and process (about 2 ms each)
 def _dist(distribution: str) -> dict[str, str]:
     try:
         version = metadata.version(distribution) if distribution else ""
