@@ -20,12 +20,15 @@ at the first failed batch. Hydra multirun is kept for clusters, one job per cell
 from __future__ import annotations
 
 import ctypes
+import multiprocessing
 import os
 import signal
 import sys
+import threading
 import traceback
 from collections import Counter
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import hydra
@@ -83,23 +86,60 @@ def plan(cfg: DictConfig, overrides: list[str], algorithms: Sequence[str] | None
         sweep["variants"] = sensitivity_variants(cfg, sweep["algorithms"])
     register_configs(sweep["algorithms"])  # nodes for names without a yaml (plugins)
     register_suite_configs()  # nodes problem/<name> of the generated suite
-    seeds = expand_seeds(sweep["seeds"])
     kept = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in ("algorithm", "problem")]
+    rows = [(variant, extra, algorithm)
+            for variant, extra in (sweep.get("variants") or {"default": []}).items()
+            for algorithm in sweep["algorithms"]]
+    _ROWS[:] = [(kept, variant, extra, algorithm, sweep, expand_seeds(sweep["seeds"]))
+                for variant, extra, algorithm in rows]
+    try:
+        return [spec for row in _plan_rows(len(rows), cfg.get("n_jobs", 1)) for spec in row]
+    finally:
+        _ROWS.clear()
+
+
+_ROWS: list[tuple] = []  # plan's (variant, algorithm) rows, read by forked planners
+
+
+def can_fork() -> bool:
+    """Whether planners may be forked: the OS forks, and this process runs one thread (a
+    fork copies no other thread, so a lock one of them held would stay locked)."""
+    return "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+
+
+def _plan_row(index: int) -> list[dict]:
+    """The specs of one (variant, algorithm) row of the grid: one Hydra compose per problem."""
+    kept, variant, extra, algorithm, sweep, seeds = _ROWS[index]
     per_algorithm = sweep.get("algorithm_overrides") or {}
-    specs = []
-    for variant, extra in (sweep.get("variants") or {"default": []}).items():
-        for algorithm in sweep["algorithms"]:
-            suite_cell = None  # one composed suite instance serves the others (suite.retarget)
-            for problem in sweep["problems"]:
-                if suite_cell is not None and is_instance(problem):
-                    cell = retarget(suite_cell, problem)
-                else:
-                    cell = compose("config", overrides=[
-                        *kept, f"algorithm={algorithm}", f"problem={problem}",
-                        f"variant='{variant}'", *per_algorithm.get(algorithm, []), *extra])
-                    suite_cell = cell if is_instance(problem) else suite_cell
-                specs.extend(make_specs(cell, seeds))
+    specs, suite_cell = [], None  # one composed suite instance serves the others (retarget)
+    for problem in sweep["problems"]:
+        if suite_cell is not None and is_instance(problem):
+            cell = retarget(suite_cell, problem)
+        else:
+            cell = compose("config", overrides=[
+                *kept, f"algorithm={algorithm}", f"problem={problem}", f"variant='{variant}'",
+                *per_algorithm.get(algorithm, []), *extra])
+            suite_cell = cell if is_instance(problem) else suite_cell
+        specs.extend(make_specs(cell, seeds))
     return specs
+
+
+def _plan_rows(count: int, n_jobs: object) -> list[list[dict]]:
+    """Every row's specs, in order: composed by ``n_jobs`` forked processes where this process
+    can fork (Hydra's compose is about 90 ms a cell), else here. A row that fails in a forked
+    planner is planned again here, so its error is raised as the serial planner raises it."""
+    try:
+        jobs = check_n_jobs(n_jobs)
+    except ValueError:  # refused with its one line when the sweep starts its pool
+        jobs = 1
+    workers = min(count, (os.cpu_count() or 1) if jobs == -1 else jobs)
+    if workers < 2 or not can_fork():
+        return [_plan_row(i) for i in range(count)]
+    try:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            return list(pool.map(_plan_row, range(count)))
+    except Exception:  # noqa: BLE001 - the serial planner raises the real error, unchanged
+        return [_plan_row(i) for i in range(count)]
 
 
 def describe(specs: list[dict]) -> str:
