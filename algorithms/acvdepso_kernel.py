@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uavbench.algorithms.numpy_float import np_clip
+
 
 @njit(cache=True)
 def improve_kernel(X, Y, Xp, Jp, f, move):
@@ -40,10 +42,5 @@ def cauchy_kernel(g, scale, c, lower, upper):
     dim = g.shape[0]
     out = np.empty((1, dim))
     for d in range(dim):
-        v = g[d] + (scale * (upper[d] - lower[d])) * c[d]
-        if v != v:  # NaN (0 inf): numpy's maximum and minimum propagate it
-            out[0, d] = v
-            continue
-        v = v if v > lower[d] else lower[d]
-        out[0, d] = v if v < upper[d] else upper[d]
+        out[0, d] = np_clip(g[d] + (scale * (upper[d] - lower[d])) * c[d], lower[d], upper[d])
     return out

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uavbench.algorithms.numpy_float import np_clip
+
 
 @njit(cache=True)
 def trial_kernel(X, start, stop, donors, scale, cross, lower, upper):
@@ -23,8 +25,7 @@ def trial_kernel(X, start, stop, donors, scale, cross, lower, upper):
             # mutation, clipped to the box (np.minimum(np.maximum(y, lower), upper))
             y = X[a, d] + scale[i, d] * (X[b, d] - X[c, d])
             # (numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
-            y = y if y > lower[d] else lower[d]
-            y = y if y < upper[d] else upper[d]
+            y = np_clip(y, lower[d], upper[d])
             # binomial crossover with the target
             U[i - start, d] = y if cross[i, d] else X[i, d]
     return U

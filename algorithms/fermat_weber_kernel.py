@@ -8,7 +8,7 @@ same float operations in the same order, each numpy call replaced by a loop that
   squares of columns ``l, l+2, l+4, ...``, eight columns at a time as
   ``acc = s_k + (s_{k+2} + (s_{k+4} + (s_{k+6} + acc)))``, then the leftover columns one
   pair at a time, and the row is ``0 + (lane_0 + lane_1)``;
-- ``a.sum()`` on a contiguous vector: ``numpy_sum.vector_sum`` (numpy's pairwise summation: eight
+- ``a.sum()`` on a contiguous vector: ``numpy_float.vector_sum`` (numpy's pairwise summation: eight
   accumulators up to 128 items, halves of a multiple of eight above);
 - ``inv @ P``: numpy hands a C-contiguous (p, D) matrix with D >= 2 to BLAS dgemv and, when
   D == 1, the (p,) @ (p,) product to ddot; numba's ``np.dot`` makes the same calls (to
@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from uavbench.algorithms.numpy_sum import vector_sum
+from uavbench.algorithms.numpy_float import vector_sum
 
 
 @njit(cache=True)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uavbench.algorithms.numpy_float import np_clip
+
 
 @njit(cache=True)
 def roulette_kernel(weights, r, total):
@@ -78,14 +80,6 @@ def _lower_bound(c, v, lo, hi):
 
 
 @njit(cache=True)
-def _clip(v, lo, hi):
-    """np.minimum(np.maximum(v, lo), hi) for one float: on a tie (-0.0 vs 0.0) numpy's
-    maximum and minimum return their second operand, the bound."""
-    v = v if v > lo else lo
-    return v if v < hi else hi
-
-
-@njit(cache=True)
 def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step, lower, upper):
     """Blend-crossover children, then Gaussian mutants, clipped to the box: (offspring, tie).
 
@@ -102,8 +96,8 @@ def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
         p, q = parents[2 * k], parents[2 * k + 1]
         for d in range(dim):
             a = alpha[k, d]
-            out[k, d] = _clip(a * X[p, d] + (1.0 - a) * X[q, d], lower[d], upper[d])
-            out[h + k, d] = _clip(a * X[q, d] + (1.0 - a) * X[p, d], lower[d], upper[d])
+            out[k, d] = np_clip(a * X[p, d] + (1.0 - a) * X[q, d], lower[d], upper[d])
+            out[h + k, d] = np_clip(a * X[q, d] + (1.0 - a) * X[p, d], lower[d], upper[d])
     step = np.empty(dim)
     chosen = np.empty(genes, dtype=np.int64)  # the row's `genes` smallest keys, ascending
     candidates = np.empty(dim, dtype=np.int64)
@@ -127,7 +121,7 @@ def offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
             step[j] = (mutation_step * (upper[j] - lower[j])) * normals[i, g]
         row = mutant_of[i]
         for d in range(dim):
-            out[2 * h + i, d] = _clip(X[row, d] + step[d], lower[d], upper[d])
+            out[2 * h + i, d] = np_clip(X[row, d] + step[d], lower[d], upper[d])
     return out, tie
 
 

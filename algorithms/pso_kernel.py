@@ -9,7 +9,8 @@ prices each particle exactly once, through a problem's compiled one-row cost
 (``problem.row_kernel()``, e.g. ``problems.terrain.kernel.cost_row``).
 
 Bit-identical to ``pso.move``: the same float operations in the same order (numpy's
-``c1 * R1 * (Xp - X)`` is ``(c1 R1)(Xp - X)``; ``np.maximum(a, b)`` is ``a if a >= b else b``,
+``c1 * R1 * (Xp - X)`` is ``(c1 R1)(Xp - X)``; the clips of eqs. (16c), (18c) are numpy's
+(``numpy_float.np_clip``),
 ``np.minimum(a, b)`` is ``a if a <= b else b``, signed zeros included), and the same random
 matrices R1, R2, drawn once per iteration by the caller. Tested against the speculative path.
 """
@@ -19,14 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from uavbench.algorithms.numpy_float import np_clip
 from uavbench.problems.terrain.kernel import cost_row, scratch
-
-
-@njit(cache=True)
-def _clip(v: float, lo: float, hi: float) -> float:
-    """np.minimum(np.maximum(v, lo), hi) for one float (eqs. 16c, 18c)."""
-    v = v if v >= lo else lo
-    return v if v <= hi else hi
 
 
 @njit(cache=True)
@@ -35,12 +30,12 @@ def _move(xi, vi, xpi, r1, r2, gi, w, c1, c2, vmax, lo, hi, mirror):
     # velocity update, eq. (15): ((w v + (c1 r1)(xp - x)) + (c2 r2)(g - x))
     v = w * vi + (c1 * r1) * (xpi - xi) + (c2 * r2) * (gi - xi)
     # velocity clamp, eq. (16)
-    v = _clip(v, -vmax, vmax)
+    v = np_clip(v, -vmax, vmax)
     # position update, eq. (17); bounds, eq. (18) ("mirror": negate v when outside)
     xn = xi + v
     if mirror and (xn < lo or xn > hi):
         v = -v
-    return v, _clip(xn, lo, hi)
+    return v, np_clip(xn, lo, hi)
 
 
 @njit(cache=True)

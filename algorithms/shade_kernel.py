@@ -4,7 +4,7 @@ Each is tested bit for bit against the readable numpy reference it replaces
 (``shade.sample_cr_reference``, ``shade.sample_f_reference``, ``shade.trials_reference``,
 ``shade.tell_generation_reference``, ``np.sum``; ``tests/test_shade_kernel.py``): the same float
 operations in the same order, and the random numbers drawn by the caller with numpy.
-Sums are numpy's (``numpy_sum.vector_sum``); the first rows of a stable order
+Sums are numpy's (``numpy_float.vector_sum``); the first rows of a stable order
 are selected, not sorted (``smallest``).
 """
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from uavbench.algorithms.numpy_sum import vector_sum
+from uavbench.algorithms.numpy_float import vector_sum
 
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
 

@@ -26,31 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from uavbench.algorithms.numpy_sum import vector_sum
-
-
-@njit(cache=True)
-def np_maximum(a: float, b: float) -> float:
-    """np.maximum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
-    if a != a:
-        return a
-    return a if a > b else b
-
-
-@njit(cache=True)
-def np_minimum(a: float, b: float) -> float:
-    """np.minimum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
-    if a != a:
-        return a
-    return a if a < b else b
-
-
-@njit(cache=True)
-def np_clip(x: float, lo: float, hi: float) -> float:
-    """np.minimum(np.maximum(x, lo), hi) for one float (the rules of ``np_maximum`` and
-    ``np_minimum``), as selects the compiler can vectorise."""
-    y = x if (x != x) | (lo < x) else lo
-    return y if (y != y) | (y < hi) else hi
+from uavbench.algorithms.numpy_float import np_clip, vector_sum
 
 
 @njit(cache=True)

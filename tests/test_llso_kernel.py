@@ -9,20 +9,13 @@ values (NaN, +-0, +-inf), and the tell's scatter the numpy scatter.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 from bits import SPECIAL, same_bits
 
 from uavbench.algorithms import llso
 from uavbench.algorithms.base import stable_order
-from uavbench.algorithms.swarm_kernel import (
-    absorb,
-    np_clip,
-    np_maximum,
-    np_minimum,
-)
+from uavbench.algorithms.swarm_kernel import absorb
 
 
 def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
@@ -79,15 +72,6 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
         _both(params, state, nl, seed)
 
 
-def test_scalar_clip_helpers_match_numpy() -> None:
-    for a, b in itertools.product(SPECIAL, repeat=2):
-        for mine, ufunc in ((np_maximum, np.maximum), (np_minimum, np.minimum)):
-            expected = ufunc(np.full(16, a), np.full(16, b))[0]
-            got = mine(a, b)
-            assert (np.isnan(got) and np.isnan(expected)) or \
-                (got == expected and np.signbit(got) == np.signbit(expected)), (a, b)
-
-
 @pytest.mark.parametrize("seed", range(3))
 def test_absorb_equals_the_numpy_scatter(seed: int) -> None:
     rng = np.random.default_rng(seed)
@@ -108,17 +92,6 @@ def test_one_joint_draw_is_the_three_draws() -> None:
     for shape in [(3, 4, 5), (3, 450, 30), (3, 1, 1), (3, 375, 30)]:
         assert same_bits(a.random(shape), np.stack([b.random(shape[1:]) for _ in range(3)]))
     assert a.bit_generator.state == b.bit_generator.state
-
-
-def test_clip_matches_numpy_on_special_values() -> None:
-    nan = -np.abs(np.float64(np.nan))  # also the negative NaN that inf - inf gives on x86
-    values = [*SPECIAL, nan]
-    for x, lo, hi in itertools.product(values, repeat=3):
-        with np.errstate(invalid="ignore"):
-            expected = np.minimum(np.maximum(np.full(16, x), np.full(16, lo)), np.full(16, hi))[0]
-        got = np_clip(x, lo, hi)
-        assert (np.isnan(got) and np.isnan(expected) or got == expected) and \
-            np.signbit(got) == np.signbit(expected), (x, lo, hi)
 
 
 @pytest.mark.parametrize("seed", range(40))

@@ -1,4 +1,8 @@
-"""numpy's sum of a float64 vector, compiled: the same additions in the same order.
+"""numpy's float64 rules, compiled: its vector sum and its clip, bit for bit.
+
+``np_clip(x, lo, hi)`` is ``np.minimum(np.maximum(x, lo), hi)`` for one float: a NaN operand
+propagates, and a tie (+0 against -0) returns the second operand, the bound. Every kernel
+that clips to a box clips through it.
 
 ``vector_sum(a)`` is ``a.sum()`` (``np.sum``) for a contiguous 1-D float64 array, bit for bit:
 numpy adds its identity 0 to the pairwise sum of the items (numpy/_core/src/umath/
@@ -6,7 +10,7 @@ loops_utils.h.src): below 8 items one running sum, up to 128 items eight running
 as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) and then the rest, above 128 the sum of
 two halves, the first a multiple of 8. The kernels of the optimizers (Weiszfeld's weights,
 SHADE's Lehmer means, LL-PSO's level roulette) sum through it; tested against ``np.sum`` in
-tests/test_numpy_sum.py.
+tests/test_numpy_float.py.
 """
 
 from __future__ import annotations
@@ -72,3 +76,27 @@ def pairwise_sum(a, start, n):
 def vector_sum(a):
     """``a.sum()`` of a contiguous 1-D float64 array: numpy's identity 0 plus the pairwise sum."""
     return 0.0 + pairwise_sum(a, 0, a.shape[0])
+
+
+@njit(cache=True)
+def np_maximum(a: float, b: float) -> float:
+    """np.maximum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
+    if a != a:
+        return a
+    return a if a > b else b
+
+
+@njit(cache=True)
+def np_minimum(a: float, b: float) -> float:
+    """np.minimum(a, b) for one float pair: NaN propagates, a tie returns b (signed zeros)."""
+    if a != a:
+        return a
+    return a if a < b else b
+
+
+@njit(cache=True)
+def np_clip(x: float, lo: float, hi: float) -> float:
+    """np.minimum(np.maximum(x, lo), hi) for one float (the rules of ``np_maximum`` and
+    ``np_minimum``), as selects the compiler can vectorise."""
+    y = x if (x != x) | (lo < x) else lo
+    return y if (y != y) | (y < hi) else hi

@@ -1,0 +1,62 @@
+"""``algorithms.numpy_float``: numpy's float64 sum and clip, compiled, bit for bit."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from bits import SPECIAL, same_bits
+
+from uavbench.algorithms.numpy_float import (
+    np_clip,
+    np_maximum,
+    np_minimum,
+    pairwise_sum,
+    vector_sum,
+)
+
+
+def test_vector_sum_is_numpys_sum_for_every_tree_shape():
+    rng = np.random.default_rng(0)
+    sizes = [*range(0, 300), 511, 512, 513, 1000, 1023, 1024, 1031, 2047, 4096, 4099, 8193,
+             20_001]
+    for n in sizes:
+        for scale in (rng.uniform(-8, 8, n), rng.normal(size=n) * 20):
+            a = rng.standard_normal(n) * 10.0 ** scale  # wide magnitudes: order shows
+            assert vector_sum(a) == a.sum(), n
+
+
+def test_special_values_and_signed_zeros():
+    for a in (np.array([-0.0]), np.full(9, -0.0), np.full(130, -0.0), np.array([np.inf, 1.0]),
+              np.array([np.inf, -np.inf]), np.array([np.nan, 1.0]), np.empty(0)):
+        with np.errstate(invalid="ignore"):  # inf - inf
+            assert same_bits(vector_sum(a), np.sum(a))
+    # the inner pairwise sum keeps -0.0 (numpy adds its identity 0 only outside)
+    assert np.signbit(pairwise_sum(np.full(5, -0.0), 0, 5))
+
+
+def test_a_slice_is_summed_as_numpy_floats_that_slice():
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal(3000) * 10.0 ** rng.uniform(-8, 8, 3000)
+    for start, n in ((0, 3000), (7, 129), (100, 1031), (2999, 1), (5, 0)):
+        assert 0.0 + pairwise_sum(a, start, n) == a[start:start + n].sum()
+
+
+def test_scalar_clip_helpers_match_numpy() -> None:
+    for a, b in itertools.product(SPECIAL, repeat=2):
+        for mine, ufunc in ((np_maximum, np.maximum), (np_minimum, np.minimum)):
+            expected = ufunc(np.full(16, a), np.full(16, b))[0]
+            got = mine(a, b)
+            assert (np.isnan(got) and np.isnan(expected)) or \
+                (got == expected and np.signbit(got) == np.signbit(expected)), (a, b)
+
+
+def test_clip_matches_numpy_on_special_values() -> None:
+    nan = -np.abs(np.float64(np.nan))  # also the negative NaN that inf - inf gives on x86
+    values = [*SPECIAL, nan]
+    for x, lo, hi in itertools.product(values, repeat=3):
+        with np.errstate(invalid="ignore"):
+            expected = np.minimum(np.maximum(np.full(16, x), np.full(16, lo)), np.full(16, hi))[0]
+        got = np_clip(x, lo, hi)
+        assert (np.isnan(got) and np.isnan(expected) or got == expected) and \
+            np.signbit(got) == np.signbit(expected), (x, lo, hi)
