@@ -10,19 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bits import SPECIAL, same_bits
+from bits import SPECIAL, same_bits, swarm_arrays
 
 from uavbench.algorithms import tpcso
 
 
 def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
            w: float = 1.0) -> tpcso.State:
-    lower, upper = np.full(dim, -2.0), np.full(dim, 3.0)
-    X = lower + (upper - lower) * rng.random((n, dim))
-    V = rng.normal(size=(n, dim))
-    fitness = rng.integers(0, 3, n).astype(float) if ties else rng.random(n)
-    if infs:
-        fitness[rng.random(n) < 0.3] = np.inf
+    lower, upper, X, V, fitness = swarm_arrays(rng, n, dim, ties, infs, tie_levels=3)
     first = int(np.argmin(fitness))
     return tpcso.State(lower=lower, upper=upper, X=X, V=V, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), halves=tpcso.random_halves(n, rng), w=w,
