@@ -50,13 +50,17 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
     k2 = dim // 3 + 2
     x, y, z, out = np.empty((1, k2)), np.empty((1, k2)), np.empty((1, k2)), np.empty((1, 5))
     work = scratch(k2)
+    # the problem's cost arguments, named: an inlined cost_row takes no *args
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
     improved = -1
     for i in range(n):
         for d in range(dim):
             V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
                                      attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
                                      mirror)
-        f = cost_row(X[i:i + 1], x, y, z, out, work, *kernel)
+        f = cost_row(X[i:i + 1], x, y, z, out, work, spherical, start, end, ncols, nrows, zlo,
+                     zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
         fitness[i] = f
         # personal best, eq. (19); then the global best, both strict "<"
         if f < Jp[i]:

@@ -52,11 +52,17 @@ def _mul_add(typingctx, a_hi, a_lo, b_hi, b_lo, c_hi, c_lo):
 
 
 @njit(cache=True, inline="always")
-def _double(hi, lo):
-    """PCG64's XSL-RR output of state (hi, lo), as numpy's next_double: (x >> 11) 2^-53."""
+def _xsl_rr(hi, lo):
+    """PCG64's 64-bit XSL-RR output of state (hi, lo): rotr64(hi ^ lo, hi >> 58)."""
     v = hi ^ lo
     rot = hi >> np.uint64(58)
-    x = (v >> rot) | (v << ((np.uint64(64) - rot) & np.uint64(63)))
+    return (v >> rot) | (v << ((np.uint64(64) - rot) & np.uint64(63)))
+
+
+@njit(cache=True, inline="always")
+def _double(hi, lo):
+    """PCG64's XSL-RR output of state (hi, lo), as numpy's next_double: (x >> 11) 2^-53."""
+    x = _xsl_rr(hi, lo)
     # x >> 11 < 2^53 converts exactly through int64 (a cheaper instruction than from uint64)
     return np.float64(np.int64(x >> np.uint64(11))) * (1.0 / 9007199254740992.0)
 

@@ -149,7 +149,7 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
               _tan_below(climb_max), full, out, scratch(x.shape[1]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
               drone_size, danger_dist, turning_max, climb_max, tan_turn, tan_climb, full, out,
               work):
@@ -229,7 +229,7 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
                drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[1]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
                drone_radius, beta_turn, beta_climb, full, out, work):
     """``paper_kernel`` with the caller's work arrays (``scratch``): nothing is allocated."""
@@ -309,7 +309,7 @@ def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def spherical_paths_kernel(X: np.ndarray, start: np.ndarray, end: np.ndarray, ncols: float,
                            nrows: float, zlo: float, zhi: float, azimuth_from_y: bool,
                            x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
@@ -353,7 +353,7 @@ def spherical_paths(encoding, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
 # ---- one row at a time: the cost a compiled optimizer loop may call (``row_kernel``) ---------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray,
              work: tuple, spherical: bool, start: np.ndarray, end: np.ndarray, ncols: float,
              nrows: float, zlo: float, zhi: float, azimuth_from_y: bool, variant: int,
@@ -366,6 +366,12 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
     too): the decoding, then the variant's kernel with ``full=False``; ``cp`` holds the
     variant's four weights and then its other parameters, in the kernels' argument order
     (spso: then the two no-arctangent thresholds, computed once by ``row_kernel``).
+
+    It and the row functions it calls are inlined (``inline="always"``) into the compiled
+    loop that calls it: a call per row with some twenty arguments cost as much as a third
+    of the row (SPSO's loop on s1: 142 -> 99 ms a run, same numbers); inlining changes no
+    float operation. A caller passes the arguments by name (an inlined function takes no
+    ``*args``).
     """
     if spherical:
         spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
