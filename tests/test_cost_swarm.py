@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from uavbench.problems import build_problem
-from uavbench.problems.terrain.kernel import fused_terms
+from uavbench.problems.terrain.kernel import BLOCK, fused_terms
 from uavbench.problems.terrain.scenario import read_config
 
 
@@ -21,6 +21,7 @@ def test_one_call_evaluate_equals_paths_then_fused_terms(name, cost, encoding):
     X = np.vstack([lower + (upper - lower) * rng.random((200, problem.dim)),  # mostly inf
                    np.clip(centre + (upper - lower) * rng.normal(0, 0.02, (200, problem.dim)),
                            lower, upper)])
+    assert X.shape[0] > 2 * BLOCK and X.shape[0] % BLOCK  # whole blocks and a partial one
     x, y, z = problem.paths(X)
     two_step = fused_terms(problem.cost, x, y, z, problem.dem, problem.scenario.threats,
                            problem.scenario.z_bounds, problem.cost_params, full=False)[:, 0]

@@ -390,6 +390,9 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
     return out[0, 0]
 
 
+BLOCK = 32  # rows decoded and priced together: the block's path arrays stay in cache
+
+
 @njit(cache=True)
 def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
@@ -398,7 +401,10 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
     """``TerrainProblem.evaluate`` of the swarm X (N, D) in one call: costs[n] for every row.
 
     The decoding and the variant's kernel (``full=False``) as ``fused_terms`` runs them, with
-    the same arguments as ``cost_row``; False (nothing priced) if X holds NaN or inf.
+    the same arguments as ``cost_row``; False (nothing priced) if X holds NaN or inf. Rows
+    go through in blocks of ``BLOCK`` with one set of path arrays: every row is priced alone,
+    so the numbers do not depend on the block, and the work arrays stay the same small size
+    whatever N is (a swarm of 5,000 is priced as fast per path as one of 500).
     """
     n, dim = X.shape
     for i in range(n):  # the problem refuses non-finite candidates
@@ -406,24 +412,31 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
             if not math.isfinite(X[i, d]):
                 return False
     k2 = dim // 3 + 2
-    x, y, z, out = np.empty((n, k2)), np.empty((n, k2)), np.empty((n, k2)), np.zeros((n, 5))
-    if spherical:
-        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
-    else:  # Cartesian: start, the K waypoints (x, y, z interleaved), end
-        for i in range(n):
-            x[i, 0], y[i, 0], z[i, 0] = start[0], start[1], start[2]
-            for j in range(k2 - 2):
-                x[i, j + 1], y[i, j + 1], z[i, j + 1] = X[i, 3 * j], X[i, 3 * j + 1], \
-                    X[i, 3 * j + 2]
-            x[i, k2 - 1], y[i, k2 - 1], z[i, k2 - 1] = end[0], end[1], end[2]
-    if variant == 0:
-        spso_kernel(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                    cp[6], cp[7], False, out)
-    else:
-        paper_kernel(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                     cp[6], False, out)
-    for i in range(n):
-        costs[i] = out[i, 0]
+    rows = min(n, BLOCK)
+    x, y, z, out = np.empty((rows, k2)), np.empty((rows, k2)), np.empty((rows, k2)), \
+        np.zeros((rows, 5))
+    work = scratch(k2)
+    for b in range(0, n, BLOCK):
+        m = min(BLOCK, n - b)
+        xb, yb, zb, ob = x[:m], y[:m], z[:m], out[:m]
+        if spherical:
+            spherical_paths_kernel(X[b:b + m], start, end, ncols, nrows, zlo, zhi,
+                                   azimuth_from_y, xb, yb, zb)
+        else:  # Cartesian: start, the K waypoints (x, y, z interleaved), end
+            for i in range(m):
+                xb[i, 0], yb[i, 0], zb[i, 0] = start[0], start[1], start[2]
+                for j in range(k2 - 2):
+                    xb[i, j + 1], yb[i, j + 1], zb[i, j + 1] = X[b + i, 3 * j], \
+                        X[b + i, 3 * j + 1], X[b + i, 3 * j + 2]
+                xb[i, k2 - 1], yb[i, k2 - 1], zb[i, k2 - 1] = end[0], end[1], end[2]
+        if variant == 0:
+            spso_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                      cp[5], cp[6], cp[7], cp[8], cp[9], False, ob, work)
+        else:
+            paper_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                       cp[5], cp[6], False, ob, work)
+        for i in range(m):
+            costs[b + i] = ob[i, 0]
     return True
 
 
