@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from uavbench.algorithms import get_algorithm
+from uavbench.experiments.runner import Budget, run
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.kernel import BLOCK, fused_terms
 from uavbench.problems.terrain.scenario import read_config
@@ -45,3 +47,31 @@ def test_one_call_evaluate_refuses_a_wrong_shape():
     problem = build_problem(read_config("e1"))
     with pytest.raises(ValueError, match=r"expected an array of shape \(N, 30\)"):
         problem.evaluate(np.zeros((2, 29)))
+
+
+def test_the_kernels_read_a_float32_dem_only_where_it_holds_every_height_exactly():
+    from uavbench.problems.terrain.kernel import compact_dem
+
+    exact = np.array([[1.5, 250.25], [0.0, -3.0]])
+    assert compact_dem(exact).dtype == np.float32
+    assert np.array_equal(compact_dem(exact).astype(np.float64), exact)
+    inexact = exact + np.array([[0.0, 0.0], [0.1, 0.0]])  # 0.1 has no float32 twin
+    assert compact_dem(inexact).dtype == np.float64
+    assert np.array_equal(compact_dem(inexact), inexact)
+
+
+@pytest.mark.parametrize("encoding", ["cartesian", "spherical"])
+def test_a_float32_dem_prices_as_the_float64_one(encoding):
+    problem = build_problem({**read_config("e1"), "encoding": encoding})
+    args = problem._kernel_args()
+    assert args[9].dtype == np.float32  # the embedded DEM's heights are float32 exactly
+    lower, upper = problem.bounds
+    rng = np.random.default_rng(5)
+    pso = get_algorithm("pso")  # a feasible path, and paths around it
+    best = run(pso, pso.Params(population_size=60), problem, Budget(iterations=20), rng,
+               max_redraws=100).best_x
+    X = np.clip(best + (upper - lower) * rng.normal(0, 0.002, (300, problem.dim)), lower, upper)
+    compact = problem.evaluate(X)
+    problem._args = args[:9] + (np.ascontiguousarray(problem.dem, dtype=np.float64),) + args[10:]
+    assert np.array_equal(problem.evaluate(X), compact)
+    assert np.isfinite(compact).any()  # some rows priced through every term
