@@ -306,17 +306,26 @@ def near_feasible(problem, data_dir: str | None) -> None:
     for encoding in ("cartesian", "spherical"):
         target = problem if encoding == problem.encoding.name else \
             build_problem({**_fields(problem, data_dir), "encoding": encoding})
-        # N = 500 prices the first 500 rows of the N = 5000 swarm: the same paths per path
+        # the same 5,000 paths priced as ten swarms of 500 and as one of 5,000 (the first 500
+        # rows alone, priced again and again, would stay in cache and flatter N = 500)
         X = swarms(target, detour, 5000, np.random.default_rng(0))["near"]
         finite = float(np.isfinite(target.evaluate(X)).mean())
         rates = {500: 0.0, 5000: 0.0}
-        for _ in range(3):  # interleaved, best of each: the machine's load moves both alike
+        for _ in range(5):  # interleaved, best of each: the machine's load moves both alike
             for n in rates:
-                rates[n] = max(rates[n], rate(target.evaluate, X[:n], 2))
+                rates[n] = max(rates[n], rate(_in_swarms_of(target.evaluate, n), X, 2))
         print(f"  near-feasible {encoding:10s} ({finite:.0%} finite) N = 500: {rates[500]:10,.0f}"
               f" paths/s  N = 5000: {rates[5000]:10,.0f} paths/s  (5000 / 500:"
               f" x{rates[5000] / rates[500]:.2f})")
     print()
+
+
+def _in_swarms_of(evaluate, n: int):
+    """``evaluate`` applied to consecutive swarms of ``n`` rows of its input."""
+    def priced(X: np.ndarray) -> None:
+        for start in range(0, X.shape[0], n):
+            evaluate(X[start:start + n])
+    return priced
 
 
 def _more_threats(problem, count: int) -> list[list[float]]:
