@@ -30,3 +30,17 @@ def swarm_arrays(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: b
     if infs:
         fitness[rng.random(n) < 0.3] = np.inf
     return lower, upper, X, V, fitness
+
+
+def special_coordinates(rng: np.random.Generator, X: np.ndarray, V: np.ndarray, seed: int,
+                        count: int = 40) -> tuple[np.ndarray, ...]:
+    """Copies of X and V with ``count`` SPECIAL values each, and a box (lower, upper) of
+    SPECIAL bounds, one of them NaN for odd ``seed``: the inputs of the non-finite tests."""
+    X, V = X.copy(), V.copy()
+    dim = X.shape[1]
+    X.flat[rng.integers(0, X.size, count)] = rng.choice(SPECIAL, count)
+    V.flat[rng.integers(0, V.size, count)] = rng.choice(SPECIAL, count)
+    lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
+    if seed % 2:  # a NaN bound
+        (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
+    return X, V, lower, upper

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bits import SPECIAL, same_bits, swarm_arrays
+from bits import same_bits, special_coordinates, swarm_arrays
 
 from uavbench.algorithms import llso
 from uavbench.algorithms.base import stable_order
@@ -54,12 +54,7 @@ def test_learn_equals_the_reference_on_non_finite_coordinates(seed: int) -> None
     rng = np.random.default_rng(seed)
     n, dim, nl = 60, 10, 6
     state = _swarm(rng, n, dim, ties=True, infs=True)
-    X, V = state.X.copy(), state.V.copy()
-    X.flat[rng.integers(0, X.size, 40)] = rng.choice(SPECIAL, 40)
-    V.flat[rng.integers(0, V.size, 40)] = rng.choice(SPECIAL, 40)
-    lower, upper = np.array(rng.choice(SPECIAL[:6], dim)), np.array(rng.choice(SPECIAL[4:9], dim))
-    if seed % 2:  # a NaN bound
-        (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
+    X, V, lower, upper = special_coordinates(rng, state.X, state.V, seed)
     state = llso.State(lower=lower, upper=upper, X=X, V=V, fitness=state.fitness,
                        best_x=X[0], records=np.ones(3))
     params = llso.Params(population_size=n, level_pool=(nl,))
