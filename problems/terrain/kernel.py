@@ -350,6 +350,19 @@ def spherical_paths(encoding, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return x, y, z
 
 
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def cartesian_paths(X: np.ndarray, start: np.ndarray, end: np.ndarray, x: np.ndarray,
+                    y: np.ndarray, z: np.ndarray) -> None:
+    """The Cartesian decoding of the rows of X into x, y, z (N, K+2): start, the K waypoints
+    (x, y, z interleaved in X), end."""
+    k = X.shape[1] // 3
+    for i in range(X.shape[0]):
+        x[i, 0], y[i, 0], z[i, 0] = start[0], start[1], start[2]
+        for j in range(k):
+            x[i, j + 1], y[i, j + 1], z[i, j + 1] = X[i, 3 * j], X[i, 3 * j + 1], X[i, 3 * j + 2]
+        x[i, k + 1], y[i, k + 1], z[i, k + 1] = end[0], end[1], end[2]
+
+
 # ---- one row at a time: the cost a compiled optimizer loop may call (``row_kernel``) ---------
 
 
@@ -375,12 +388,8 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
     """
     if spherical:
         spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
-    else:  # Cartesian: start, the K waypoints (x, y, z interleaved), end
-        k = X.shape[1] // 3
-        x[0, 0], y[0, 0], z[0, 0] = start[0], start[1], start[2]
-        for j in range(k):
-            x[0, j + 1], y[0, j + 1], z[0, j + 1] = X[0, 3 * j], X[0, 3 * j + 1], X[0, 3 * j + 2]
-        x[0, k + 1], y[0, k + 1], z[0, k + 1] = end[0], end[1], end[2]
+    else:
+        cartesian_paths(X, start, end, x, y, z)
     if variant == 0:
         spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
                   cp[6], cp[7], cp[8], cp[9], False, out, work)
@@ -422,13 +431,8 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
         if spherical:
             spherical_paths_kernel(X[b:b + m], start, end, ncols, nrows, zlo, zhi,
                                    azimuth_from_y, xb, yb, zb)
-        else:  # Cartesian: start, the K waypoints (x, y, z interleaved), end
-            for i in range(m):
-                xb[i, 0], yb[i, 0], zb[i, 0] = start[0], start[1], start[2]
-                for j in range(k2 - 2):
-                    xb[i, j + 1], yb[i, j + 1], zb[i, j + 1] = X[b + i, 3 * j], \
-                        X[b + i, 3 * j + 1], X[b + i, 3 * j + 2]
-                xb[i, k2 - 1], yb[i, k2 - 1], zb[i, k2 - 1] = end[0], end[1], end[2]
+        else:
+            cartesian_paths(X[b:b + m], start, end, xb, yb, zb)
         if variant == 0:
             spso_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
                       cp[5], cp[6], cp[7], cp[8], cp[9], False, ob, work)
