@@ -241,4 +241,36 @@ def settle_reference(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.n
     return P, J, kept, first_best(f_trials[:kept])
 
 
-ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell)
+def sweep(params: Params, state: State, rng: np.random.Generator,
+          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
+    """One in-place generation priced row by row by a compiled cost, or None.
+
+    The runner calls it (``run(..., row_kernels=True)``) with the problem's ``row_kernel()``
+    and counts and checks the N costs it returns: the generation's randoms drawn as ``ask``
+    draws them, then the sequential target loop (``de_kernel.in_place_terrain_sweep``), so
+    ``ask``/``tell``'s numbers with no trial discarded (tested). None (ask and tell) for
+    generational replacement, mid-generation, before the first ``tell``, or for a kernel
+    other than the terrain problem's ``("terrain", args)``.
+    """
+    name, args = row_kernel
+    if name != "terrain" or params.replacement != "in_place" or not state.initialised \
+            or state.cursor != 0:
+        return None
+    from uavbench.algorithms.de_kernel import in_place_terrain_sweep  # numba loads only here
+
+    n, dim = state.X.shape
+    donors, scale, cross = draw_generation(params, n, dim, rng)
+    X, J = state.X.copy(), state.fitness.copy()
+    best_x = np.array(state.best_x, dtype=np.float64)
+    costs, best_f, finite = in_place_terrain_sweep(
+        X, J, donors, scale, cross, state.lower, state.upper, params.selection == "strict",
+        best_x, float(state.best_f), args)
+    if not finite:
+        raise ValueError("de sweep: a trial holds non-finite values (NaN or inf)")
+    if best_f < state.best_f:
+        state = evolve(state, best_x=best_x, best_f=float(best_f))
+    return evolve(state, X=X, fitness=J, iteration=state.iteration + 1), costs
+
+
+ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell,
+                      sweep=sweep)

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 
 @njit(cache=True)
@@ -100,3 +101,86 @@ def mask_kernel(U, rate, j_rand):
             cross[i, d] = U[i, d] <= rate
         cross[i, j_rand[i]] = True
     return cross
+
+
+@njit(cache=True, inline="always")
+def _trial_row(X, i, donors, scale, cross, lower, upper, u):
+    """u = target i's trial against X: ``trial_kernel``'s operations; False if not finite."""
+    a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
+    finite = True
+    for d in range(X.shape[1]):
+        # mutation y = x_a + beta o (x_b - x_c), clipped; binomial crossover
+        y = np_clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+        u[d] = y if cross[i, d] else X[i, d]
+        finite = finite and np.isfinite(u[d])
+    return finite
+
+
+@njit(cache=True)
+def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, best_x, best_f,
+                           kernel):
+    """One in-place generation (YPEA107's target loop) priced in blocks, in place.
+
+    The sequential loop: target i's trial is built from the population as targets 0..i-1
+    left it (``trial_kernel``'s operations), priced, and replaces the target on a strict
+    "<" (or "<="); the best so far follows every trial that beats it (strict "<").
+
+    Blocked without waste: in a block of ``BLOCK`` targets, a trial whose donors are all
+    outside the block's earlier targets sees the same rows whatever those targets do (rows
+    before the block are settled, row i and the later rows are not replaced before i), so
+    it is built and priced with the block (``price_rows``) before any of them settles.
+    A trial with such a donor is built and priced alone, in its turn. Every row is priced
+    once, alone, so the costs and the population are the sequential loop's (tested against
+    the speculative ``de.ask``/``de.tell``), with nothing discarded. Returns (costs, best_f,
+    whether every trial was finite); ``best_x`` is updated in place.
+    """
+    n, dim = X.shape
+    x, y, z, out, work = block_scratch(dim)
+    U, costs = np.empty((BLOCK, dim)), np.empty(n)
+    deferred = np.empty(BLOCK, dtype=np.bool_)
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    for b in range(0, n, BLOCK):
+        m = min(BLOCK, n - b)
+        # the block's independent trials, built now (the others wait for their turn)
+        rows = 0
+        for j in range(m):
+            t = b + j
+            deferred[j] = False
+            for k in range(3):
+                deferred[j] = deferred[j] or (donors[t, k] >= b and donors[t, k] < t)
+            if not deferred[j]:
+                if not _trial_row(X, t, donors, scale, cross, lower, upper, U[rows]):
+                    return costs, best_f, False
+                rows += 1
+        # ... priced together
+        if rows:
+            price_rows(U[:rows], costs[b:b + rows], x[:rows], y[:rows], z[:rows], out[:rows],
+                       work, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
+                       variant, H, threats, zmin, zmax, cp)
+        # the targets in turn: the independent trials' costs were stored first, in order
+        ready = rows
+        for j in range(m - 1, -1, -1):  # move them to their targets' places
+            if not deferred[j]:
+                ready -= 1
+                costs[b + j] = costs[b + ready]
+                if ready != j:
+                    U[j, :] = U[ready, :]
+        for j in range(m):
+            t = b + j
+            if deferred[j]:  # a donor of this block may have been replaced: build it now
+                if not _trial_row(X, t, donors, scale, cross, lower, upper, U[j]):
+                    return costs, best_f, False
+                price_rows(U[j:j + 1], costs[t:t + 1], x[:1], y[:1], z[:1], out[:1], work,
+                           spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
+                           variant, H, threats, zmin, zmax, cp)
+            f = costs[t]
+            # greedy selection, in place
+            if f < J[t] or (not strict and f <= J[t]):
+                X[t, :] = U[j, :]
+                J[t] = f
+            # the best solution, strict "<"
+            if f < best_f:
+                best_f = f
+                best_x[:] = U[j, :]
+    return costs, best_f, True

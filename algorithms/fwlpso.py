@@ -73,5 +73,16 @@ def fermat_weber_attractor(params: Params, state: State,
     return geometric_median(elites, None, params.weiszfeld_iterations, start, tol)
 
 
+def sweep(params: Params, state: State, rng: np.random.Generator,
+          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
+    """``tell(ask(...))`` in one compiled pass (``pso.sweep``), then F as ``tell`` computes it."""
+    previous = state.attractor
+    done = pso.sweep(params, state, rng, row_kernel)
+    if done is None:
+        return None
+    state, fitness = done
+    return evolve(state, attractor=fermat_weber_attractor(params, state, previous)), fitness
+
+
 ALGORITHM = Algorithm(name="fwlpso", label="FWL-PSO", Params=Params, init=init, ask=ask,
-                      tell=tell)
+                      tell=tell, sweep=sweep)

@@ -213,18 +213,21 @@ def _tell_asynchronous(params: Params, state: State, X: np.ndarray, fitness: np.
 
 def sweep(params: Params, state: State, rng: np.random.Generator,
           row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """One whole asynchronous iteration priced row by row by a compiled cost, or None.
+    """One whole iteration priced by a compiled cost, or None (the runner then asks and tells).
 
     The runner calls it (``run(..., row_kernels=True)``) with the problem's
-    ``row_kernel()``, and counts and checks the N costs it returns: the same numbers as
-    ``ask``/``tell`` (``algorithms/pso_kernel.py``), with nothing discarded. None (the
-    runner then asks and tells) in synchronous mode, mid-iteration, or for a kernel other
-    than the terrain problem's ``("terrain", args)``.
+    ``row_kernel()``, and counts and checks the N costs it returns. Asynchronous: the
+    particle loop prices row by row (``pso_kernel.async_terrain_sweep``), nothing discarded.
+    Synchronous: move, price and personal bests in one blocked pass
+    (``pso_kernel.sync_terrain_sweep``). Both draw this iteration's randoms as ``ask`` does
+    and give ``ask``/``tell``'s numbers (tested). None mid-iteration, before the first
+    ``tell``, or for a kernel other than the terrain problem's ``("terrain", args)``.
     """
     name, args = row_kernel
-    if params.gbest_update != "asynchronous" or name != "terrain" or not state.initialised \
-            or state.cursor != 0:
+    if name != "terrain" or not state.initialised or state.cursor != 0:
         return None
+    if params.gbest_update == "synchronous":
+        return _sync_sweep(params, state, rng, args)
     from uavbench.algorithms.pso_kernel import async_terrain_sweep  # numba loads only here
 
     # this iteration's randoms, drawn once and in ask's order
@@ -239,6 +242,25 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
     if improved >= 0:
         state = evolve(state, best_x=attractor, best_f=float(best_f), attractor=attractor)
     return _end_iteration(params, state), fitness
+
+
+def _sync_sweep(params: Params, state: State, rng: np.random.Generator,
+                args: tuple) -> tuple[State, np.ndarray]:
+    from uavbench.algorithms.pso_kernel import sync_terrain_sweep  # numba loads only here
+
+    # ask: this iteration's randoms and the move, eqs. (15)-(18); tell: eq. (19)
+    R1, R2 = draw_pair(rng, state.X.shape)
+    c = np.ascontiguousarray
+    X, V, Xp, Jp, fitness, finite = sync_terrain_sweep(
+        c(state.X), c(state.V), c(state.Xp), c(state.Jp), R1, R2,
+        c(state.attractor, dtype=np.float64), float(state.w), float(params.cognitive),
+        float(params.social), c(state.vmax), c(state.lower), c(state.upper),
+        params.boundary == "mirror", args)
+    if not finite:
+        raise ValueError("pso sweep: the moved swarm holds non-finite values (NaN or inf)")
+    # elite and global best, eqs. (11)-(12), then the inertia damping
+    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, pending_V=None)
+    return _end_iteration(params, _with_global_best(state)), fitness
 
 
 def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
-from uavbench.problems.terrain.kernel import cost_row, scratch
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, cost_row, price_rows, scratch
 
 
 @njit(cache=True)
@@ -71,6 +71,52 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
             attractor[:] = Xp[i, :]
             improved = i
     return best_f, improved
+
+
+@njit(cache=True)
+def sync_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, upper,
+                       mirror, kernel):
+    """One synchronous iteration, eqs. (15)-(19), priced in blocks: new (X, V, Xp, Jp, costs)
+    and whether every moved coordinate is finite (False: nothing priced, as ``evaluate``).
+
+    ``move_kernel``, the problem's cost and ``improve_kernel`` in one pass: a block of
+    ``BLOCK`` particles is moved, priced (``price_rows``, the cost ``evaluate`` computes) and
+    its personal bests updated while its rows are still in cache. Every particle moves with
+    the same attractor, so the order changes no number: the same arrays as ``move``, the
+    problem's ``evaluate`` and ``improve_personal_best`` (tested).
+    """
+    n, dim = X.shape
+    Xn, Vn, Xpn, Jpn, costs = np.empty((n, dim)), np.empty((n, dim)), np.empty((n, dim)), \
+        np.empty(n), np.empty(n)
+    x, y, z, out, work = block_scratch(dim)
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    for b in range(0, n, BLOCK):
+        m = min(BLOCK, n - b)
+        # the block's moves, eqs. (15)-(18)
+        for i in range(b, b + m):
+            for d in range(dim):
+                Vn[i, d], Xn[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
+                                           attractor[d], w, c1, c2, vmax[d], lower[d],
+                                           upper[d], mirror)
+        for i in range(b, b + m):  # the problem refuses non-finite candidates
+            for d in range(dim):
+                if not np.isfinite(Xn[i, d]):
+                    return Xn, Vn, Xpn, Jpn, costs, False
+        # their costs
+        price_rows(Xn[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work,
+                   spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H,
+                   threats, zmin, zmax, cp)
+        # personal bests, eq. (19), strict "<"
+        for i in range(b, b + m):
+            better = costs[i] < Jp[i]
+            if better:
+                Jpn[i] = costs[i]
+                Xpn[i, :] = Xn[i, :]
+            else:
+                Jpn[i] = Jp[i]
+                Xpn[i, :] = Xp[i, :]
+    return Xn, Vn, Xpn, Jpn, costs, True
 
 
 @njit(cache=True)

@@ -112,3 +112,85 @@ def test_compiled_binomial_mask_equals_the_reference(rate, n, dim):
         again = np.random.default_rng(seed)
         de.binomial_mask_reference(again, n, dim, rate)
         assert rng.random() == again.random()
+
+
+def _terrain(cost: str, threats: bool = False):
+    """e1 without its threats by default: most random paths are feasible, so many trials
+    are accepted and the in-place order matters (with them, hardly any trial is)."""
+    from uavbench.problems import build_problem
+    from uavbench.problems.terrain.scenario import read_config
+
+    fields = {**read_config("e1"), "data_dir": None, "cost": cost, "encoding": "cartesian",
+              "backend": "numba"}
+    return build_problem(fields if threats else {**fields, "threats": []})
+
+
+@pytest.mark.parametrize(("cost", "threats"), [("spso", False), ("paper", False),
+                                               ("spso", True)])
+@pytest.mark.parametrize(("n", "selection"), [(8, "strict"), (45, "strict"),
+                                              (96, "non_strict"), (130, "strict")])
+@pytest.mark.parametrize("seed", [0, 5])
+def test_blocked_in_place_sweep_equals_the_speculative_generations(cost, threats, n,
+                                                                   selection, seed):
+    """``de.sweep`` (blocks of independent trials priced together, the others alone in their
+    turn) gives the speculative ask/tell's numbers, curve included, with nothing discarded;
+    small populations make most trials wait (their donors fall in their own block)."""
+    from dataclasses import replace
+
+    from uavbench.algorithms import ALGORITHMS
+    from uavbench.experiments.runner import Budget, run
+    from uavbench.experiments.seeding import run_rng
+
+    algorithm, problem = ALGORITHMS["de"], _terrain(cost, threats)
+    params = replace(algorithm.Params(population_size=n), selection=selection)
+
+    def once(row_kernels: bool):
+        return run(algorithm, params, problem, Budget(iterations=10),
+                   run_rng(seed, "de", problem.name), max_redraws=1000, row_kernels=row_kernels)
+    told, swept = once(False), once(True)
+    assert swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
+    assert swept.curve.equals(told.curve) and swept.evaluations == told.evaluations
+    assert swept.evaluations_discarded == 0
+    if not threats:  # trials were accepted in place, and speculation had to discard
+        assert told.curve["best"].iloc[-1] < told.curve["best"].iloc[1]
+        assert n == 8 or told.evaluations_discarded > 0
+
+
+def test_the_sweep_state_is_the_sequential_loops():
+    from uavbench.algorithms import ALGORITHMS
+    from uavbench.experiments.runner import Counter, start
+
+    algorithm, problem = ALGORITHMS["de"], _terrain("spso")
+    n = 70
+    params = algorithm.Params(population_size=n)
+    swept = start(algorithm, params, problem, np.random.default_rng(1), Counter(), 1000)
+    X, J, accepted = swept.X.copy(), swept.fitness.copy(), 0
+    a, b = np.random.default_rng(2), np.random.default_rng(2)
+    for _ in range(5):
+        swept, costs = algorithm.sweep(params, swept, a, problem.row_kernel())
+        # the sequential loop itself: target i against the population targets 0..i-1 left
+        donors, scale, cross = de.draw_generation(params, n, problem.dim, b)
+        for i in range(n):
+            u = de.trial_vectors(X, slice(i, i + 1), donors, scale, cross, swept.lower,
+                                 swept.upper)
+            f = problem.evaluate(u)[0]
+            assert f == costs[i]
+            if f < J[i]:
+                X[i], J[i], accepted = u[0], f, accepted + 1
+        assert np.array_equal(swept.X, X) and np.array_equal(swept.fitness, J)
+    assert accepted > 0 and swept.iteration == 5 and a.random() == b.random()
+
+
+def test_generational_de_and_other_kernels_decline_the_sweep():
+    from dataclasses import replace
+
+    from uavbench.algorithms import ALGORITHMS
+    from uavbench.experiments.runner import Counter, start
+
+    algorithm, problem = ALGORITHMS["de"], _terrain("spso")
+    params = algorithm.Params(population_size=10)
+    state = start(algorithm, params, problem, np.random.default_rng(0), Counter())
+    generational = replace(params, replacement="generational")
+    assert algorithm.sweep(generational, state, np.random.default_rng(0),
+                           problem.row_kernel()) is None
+    assert algorithm.sweep(params, state, np.random.default_rng(0), ("another", ())) is None

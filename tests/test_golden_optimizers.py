@@ -47,8 +47,9 @@ def _yaml(group: str, name: str) -> dict:
     return yaml.safe_load((configs_dir() / group / f"{name}.yaml").read_text())
 
 
-def fingerprint(key: str, where: str) -> dict:
-    """One short run of ``key`` on ``where``: the numbers the golden file pins."""
+def fingerprint(key: str, where: str, row_kernels: bool = False) -> dict:
+    """One short run of ``key`` on ``where``: the numbers the golden file pins (with
+    ``row_kernels``: through the algorithm's compiled sweep, where it has one)."""
     name, extra = VARIANTS.get(key, (key, {}))
     fields = {"population_size": 120, **extra}
     if "iterations" in ALGORITHMS[name].Params.__dataclass_fields__:
@@ -60,7 +61,7 @@ def fingerprint(key: str, where: str) -> dict:
         problem_fields = {**_yaml("problem", where), "data_dir": None}
         problem = build_problem(problem_fields, _yaml("algorithm", name).get("encoding"))
     result = run(ALGORITHMS[name], params, problem, Budget(iterations=6),
-                 run_rng(0, name, problem.name), max_redraws=1000)
+                 run_rng(0, name, problem.name), max_redraws=1000, row_kernels=row_kernels)
     x = np.ascontiguousarray(result.best_x, dtype="<f8")
     return {"best_f": repr(result.best_f), "best_x_sha256": hashlib.sha256(x.tobytes()).hexdigest(),
             "evaluations": result.evaluations, "discarded": result.evaluations_discarded}
@@ -79,6 +80,18 @@ def golden() -> dict:
 def test_numbers_match_the_golden_file(golden, key, where):
     assert f"{key}/{where}" in golden, f"no golden value for {key}/{where}: regenerate the file"
     assert fingerprint(key, where) == golden[f"{key}/{where}"]
+
+
+SWEPT = [(key, "e1") for key in [*sorted(ALGORITHMS), *VARIANTS]
+         if ALGORITHMS[VARIANTS.get(key, (key,))[0]].sweep is not None]
+
+
+@pytest.mark.parametrize(("key", "where"), SWEPT)
+def test_compiled_sweeps_give_the_golden_numbers(golden, key, where):
+    """The stores' path (``row_kernels=True``: each algorithm's compiled sweep on the terrain
+    problem) gives the same numbers as ask/tell, with no row discarded."""
+    pinned = golden[f"{key}/{where}"]
+    assert fingerprint(key, where, row_kernels=True) == {**pinned, "discarded": 0}
 
 
 def test_every_golden_entry_is_a_registry_key():

@@ -77,13 +77,60 @@ def test_compiled_costs_are_the_problems_costs():
 
 
 def test_no_kernel_no_sweep():
-    # the numpy backend has no row kernel; synchronous PSO declines the sweep
+    # the numpy backend has no row kernel; another problem's kernel is declined
     assert _problem("e1", "spso", "cartesian", backend="numpy").row_kernel() is None
     problem = _problem("e1", "spso", "cartesian")
     params, rng = PSO.Params(population_size=10), np.random.default_rng(0)
     state = start(PSO, params, problem, rng, Counter())
-    assert PSO.sweep(params, state, rng, problem.row_kernel()) is None
+    assert PSO.sweep(params, state, rng, ("another", ())) is None
     assert PSO.sweep(LINEAGE, state, rng, ("another", ())) is None
+
+
+FWLPSO = ALGORITHMS["fwlpso"]
+
+
+@pytest.mark.parametrize("cost", ["spso", "paper"])
+@pytest.mark.parametrize(("encoding", "algorithm", "params"), [
+    ("cartesian", PSO, PSO.Params(population_size=45)),
+    ("spherical", PSO, replace(PSO.Params(population_size=33), boundary="mirror")),
+    ("cartesian", FWLPSO, FWLPSO.Params(population_size=70, elite_count=4)),
+    ("cartesian", FWLPSO, FWLPSO.Params(population_size=64, elite_count=5,
+                                        elite_pool="finite", weiszfeld_start="previous")),
+])
+@pytest.mark.parametrize("seed", [0, 3])
+def test_synchronous_sweep_equals_ask_and_tell(cost, encoding, algorithm, params, seed):
+    """The blocked move-price-improve pass (``pso_kernel.sync_terrain_sweep``) gives ask/tell's
+    numbers: populations of whole and partial blocks of 32, both PSO and FWL-PSO."""
+    problem = _problem("e1", cost, encoding)
+
+    def once(row_kernels: bool):
+        return run(algorithm, params, problem, Budget(iterations=8),
+                   run_rng(seed, algorithm.name, problem.name), max_redraws=1000,
+                   row_kernels=row_kernels)
+    told, swept = once(False), once(True)
+    assert swept.best_f == told.best_f
+    assert np.array_equal(swept.best_x, told.best_x)
+    assert swept.curve.equals(told.curve)
+    assert swept.evaluations == told.evaluations
+
+
+def test_synchronous_sweep_state_equals_tell():
+    problem = _problem("e1", "spso", "cartesian")
+    params = FWLPSO.Params(population_size=40, elite_count=3)
+    rng = np.random.default_rng(4)
+    first = start(FWLPSO, params, problem, rng, Counter(), max_redraws=1000)
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    swept = told = first
+    for _ in range(6):
+        swept, costs = FWLPSO.sweep(params, swept, a, problem.row_kernel())
+        asked, X = FWLPSO.ask(params, told, b)
+        told = FWLPSO.tell(params, asked, X, problem.evaluate(X))
+        assert np.array_equal(costs, problem.evaluate(X))
+        for field in ("X", "V", "Xp", "Jp", "attractor", "best_x"):
+            assert np.array_equal(getattr(swept, field), getattr(told, field)), field
+        assert (swept.w, swept.best_f, swept.iteration) == (told.w, told.best_f, told.iteration)
+    assert a.random() == b.random()  # the same draws were taken
+    assert not np.array_equal(swept.X, first.X)  # the swarm moved: the comparison is not idle
 
 
 def test_a_nan_from_the_row_kernel_is_refused():

@@ -402,6 +402,38 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
 BLOCK = 32  # rows decoded and priced together: the block's path arrays stay in cache
 
 
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def price_rows(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+               out: np.ndarray, work: tuple, spherical: bool, start: np.ndarray,
+               end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
+               azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
+               zmin: float, zmax: float, cp: np.ndarray) -> None:
+    """costs[i] = the cost of row X[i] for a block of m <= BLOCK rows, with x, y, z (m, K+2)
+    and out (m, 5) as scratch: ``cost_row``'s steps on m rows at once (each row is priced
+    alone, so a row's cost does not depend on the block it is in)."""
+    if spherical:
+        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
+    else:
+        cartesian_paths(X, start, end, x, y, z)
+    if variant == 0:
+        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                  cp[6], cp[7], cp[8], cp[9], False, out, work)
+    else:
+        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                   cp[6], False, out, work)
+    for i in range(X.shape[0]):
+        costs[i] = out[i, 0]
+
+
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def block_scratch(dim: int) -> tuple:
+    """The path arrays x, y, z (BLOCK, K+2), out (BLOCK, 5) and ``scratch(K + 2)`` of
+    ``price_rows`` for candidates of ``dim`` = 3K coordinates."""
+    k2 = dim // 3 + 2
+    return (np.empty((BLOCK, k2)), np.empty((BLOCK, k2)), np.empty((BLOCK, k2)),
+            np.zeros((BLOCK, 5)), scratch(k2))
+
+
 @njit(cache=True)
 def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
@@ -411,36 +443,21 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
 
     The decoding and the variant's kernel (``full=False``) as ``fused_terms`` runs them, with
     the same arguments as ``cost_row``; False (nothing priced) if X holds NaN or inf. Rows
-    go through in blocks of ``BLOCK`` with one set of path arrays: every row is priced alone,
-    so the numbers do not depend on the block, and the work arrays stay the same small size
-    whatever N is (a swarm of 5,000 is priced as fast per path as one of 500).
+    go through in blocks of ``BLOCK`` with one set of path arrays (``price_rows``): every row
+    is priced alone, so the numbers do not depend on the block, and the work arrays stay the
+    same small size whatever N is (a swarm of 5,000 is priced as fast per path as one of 500).
     """
     n, dim = X.shape
     for i in range(n):  # the problem refuses non-finite candidates
         for d in range(dim):
             if not math.isfinite(X[i, d]):
                 return False
-    k2 = dim // 3 + 2
-    rows = min(n, BLOCK)
-    x, y, z, out = np.empty((rows, k2)), np.empty((rows, k2)), np.empty((rows, k2)), \
-        np.zeros((rows, 5))
-    work = scratch(k2)
+    x, y, z, out, work = block_scratch(dim)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
-        xb, yb, zb, ob = x[:m], y[:m], z[:m], out[:m]
-        if spherical:
-            spherical_paths_kernel(X[b:b + m], start, end, ncols, nrows, zlo, zhi,
-                                   azimuth_from_y, xb, yb, zb)
-        else:
-            cartesian_paths(X[b:b + m], start, end, xb, yb, zb)
-        if variant == 0:
-            spso_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
-                      cp[5], cp[6], cp[7], cp[8], cp[9], False, ob, work)
-        else:
-            paper_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
-                       cp[5], cp[6], False, ob, work)
-        for i in range(m):
-            costs[b + i] = ob[i, 0]
+        price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work, spherical,
+                   start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+                   zmin, zmax, cp)
     return True
 
 
