@@ -16,6 +16,8 @@ rotr64(hi(s) ^ lo(s), s >> 122) of the state after the step, and the double
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -106,6 +108,47 @@ def _split(value: int) -> tuple[np.uint64, np.uint64]:
 
 
 _CONSTANTS = (_split(MULTIPLIER), _split(A4))
+_A_HI, _A_LO = _CONSTANTS[0]
+_A4_HI, _A4_LO = _CONSTANTS[1]
+_G4_HI, _G4_LO = _split(G4)
+
+
+@njit(cache=True)
+def _fill_words(out, words):
+    """``_fill`` on the generator's own state words (state lo, hi, inc lo, hi), in place."""
+    zero = np.uint64(0)
+    c4_hi, c4_lo = _mul_add(words[3], words[2], _G4_HI, _G4_LO, zero, zero)  # c4 = c G4
+    hi, lo = _fill(out, words[1], words[0], _A_HI, _A_LO, words[3], words[2], _A4_HI, _A4_LO,
+                   c4_hi, c4_lo)
+    words[1], words[0] = hi, lo
+
+
+_WORDS: dict[int, tuple[np.random.PCG64, np.ndarray | None]] = {}
+
+
+def _state_words(bit_generator: np.random.PCG64) -> np.ndarray | None:
+    """PCG64's 128-bit state and increment where numpy keeps them, as four uint64 words
+    (state lo, hi, inc lo, hi), or None if they are not laid out so (checked against
+    ``bit_generator.state`` once per generator). Reading and writing them in place skips
+    the state dict's round trip (about a quarter of a 15,000-draw call). The last few
+    generators are remembered, and kept alive while they are."""
+    known = _WORDS.get(id(bit_generator))
+    if known is not None and known[0] is bit_generator:
+        return known[1]
+    words = None
+    try:  # numpy's pcg64_state: {pcg64_random_t *pcg_state; ...}; then {state, inc}
+        address = ctypes.c_void_p.from_address(bit_generator.ctypes.state_address).value
+        view = np.ctypeslib.as_array((ctypes.c_uint64 * 4).from_address(address))
+        state = bit_generator.state["state"]
+        if ((int(view[1]) << 64) | int(view[0])) == state["state"] and \
+                ((int(view[3]) << 64) | int(view[2])) == state["inc"]:
+            words = view
+    except (AttributeError, TypeError, ValueError):
+        words = None
+    if len(_WORDS) >= 4:
+        _WORDS.pop(next(iter(_WORDS)))
+    _WORDS[id(bit_generator)] = (bit_generator, words)
+    return words
 
 
 def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarray:
@@ -114,6 +157,10 @@ def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarra
     bit_generator = rng.bit_generator
     if type(bit_generator) is not np.random.PCG64 or out.size < SMALL:
         rng.random(out=out)
+        return out
+    words = _state_words(bit_generator)
+    if words is not None:
+        _fill_words(out.reshape(-1), words)
         return out
     full = bit_generator.state
     state, inc = full["state"]["state"], full["state"]["inc"]

@@ -46,3 +46,24 @@ def test_uniform_between_is_numpys_uniform(low, high):
         assert np.array_equal(uniform_between(ours, low, high, shape),
                               numpy.uniform(low, high, shape))
     assert ours.bit_generator.state == numpy.bit_generator.state
+
+
+def test_the_state_is_read_in_place_for_numpys_pcg64():
+    from uavbench.algorithms.uniform import _state_words
+
+    rng = np.random.default_rng(8)
+    words = _state_words(rng.bit_generator)
+    assert words is not None  # the fast path is on for every run's generator
+    state = rng.bit_generator.state["state"]
+    assert (int(words[1]) << 64) | int(words[0]) == state["state"]
+    rng.random(3)  # numpy's own draws move the same memory
+    assert (int(words[1]) << 64) | int(words[0]) == rng.bit_generator.state["state"]["state"]
+
+
+def test_without_the_in_place_state_the_state_dict_gives_the_same(monkeypatch):
+    from uavbench.algorithms import uniform as module
+
+    monkeypatch.setattr(module, "_state_words", lambda bit_generator: None)
+    ours, numpy = np.random.default_rng(21), np.random.default_rng(21)
+    assert np.array_equal(module.uniform(ours, (500, 30)), numpy.random((500, 30)))
+    assert ours.bit_generator.state == numpy.bit_generator.state

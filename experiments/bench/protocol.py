@@ -27,6 +27,7 @@ import sys
 import tempfile
 import time
 from dataclasses import replace
+from functools import partial
 from importlib import metadata
 from pathlib import Path
 
@@ -164,93 +165,72 @@ def peers(problem, budget: Budget, ours: tuple[float, float]) -> None:
 # ---- 3: every algorithm -------------------------------------------------------------------
 
 
-class _Timed:
-    """Wraps a problem and adds up the time spent in ``evaluate`` (it has no row kernel)."""
+class _Recorded:
+    """Wraps a problem and keeps a copy of every swarm it is asked to price (no row kernel:
+    the algorithm asks and tells)."""
 
     def __init__(self, problem):
-        self.problem, self.name, self.seconds = problem, problem.name, 0.0
+        self.problem, self.name, self.swarms = problem, problem.name, []
         self.dim, self.bounds = problem.dim, problem.bounds
 
     def evaluate(self, X):
-        t0 = time.perf_counter()
-        f = self.problem.evaluate(X)
-        self.seconds += time.perf_counter() - t0
-        return f
+        self.swarms.append(np.array(X, dtype=np.float64))
+        return self.problem.evaluate(X)
+
+
+def cost_alone(problem, swarms: list[np.ndarray], evaluations: int) -> float:
+    """Seconds to price a run's rows again through ``problem.evaluate``, in the run's order,
+    scaled to its counted evaluations (speculation's discarded rows are priced too, then
+    scaled out): the cost of the run's evaluations without the optimizer around them."""
+    rows = sum(X.shape[0] for X in swarms)
+    t0 = time.perf_counter()
+    for X in swarms:
+        problem.evaluate(X)
+    return (time.perf_counter() - t0) * evaluations / rows
+
+
+REPEATS = 3  # timed runs and replays per algorithm: the best of them (this VM is noisy)
 
 
 def registry(problem, budget: Budget, data_dir: str | None) -> None:
-    print("3. every registered algorithm, one run each (after a 2-iteration warm-up run)")
-    print(f"  {'algorithm':24s} {'wall s':>8s} {'evals':>8s} {'evals/s':>10s} "
-          f"{'in cost':>8s} {'discarded':>10s} {'final cost':>12s}")
+    print("3. every registered algorithm as the stores run it (compiled sweeps on) against the same"
+          f" run asked and told;\n  best of {REPEATS} alternated runs each, after a 2-iteration"
+          " warm-up run")
+    print(f"  {'algorithm':24s} {'wall s':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
+          f"{'evals/s':>9s} {'in cost':>8s} {'discarded':>10s} {'ask/tell':>9s} "
+          f"{'final cost':>11s}")
     for key, algorithm in ALGORITHMS.items():
         encoding = "spherical" if key == "spso" else "cartesian"
         target = problem if encoding == problem.encoding.name else \
             build_problem({**_fields(problem, data_dir), "encoding": encoding})
-        rng = run_rng(0, key, problem.name)
-        run(algorithm, algorithm.Params(), target, Budget(iterations=2), rng, max_redraws=1000)
-        wrapped = _Timed(target)
-        result, wall = timed(run, algorithm, algorithm.Params(), wrapped, budget,
-                             run_rng(0, key, problem.name), 1000)
-        print(f"  {algorithm.label:24s} {wall:8.3f} {result.evaluations:8d} "
-              f"{result.evaluations / wall:10.0f} {wrapped.seconds / wall:8.0%} "
-              f"{result.evaluations_discarded:10d} {result.best_f:12.2f}")
-        if algorithm.sweep is not None and key == "spso":
-            (compiled, compiled_wall), in_loop = _timed_sweeps(
-                timed, run, algorithm, algorithm.Params(), target, budget,
-                run_rng(0, key, problem.name), 1000, True)
-            moves = _move_seconds(algorithm.Params(), target, compiled.iterations)
-            same = compiled.best_f == result.best_f and \
-                np.array_equal(compiled.best_x, result.best_x)
-            print(f"  {algorithm.label + ' compiled loop':24s} {compiled_wall:8.3f} "
-                  f"{compiled.evaluations:8d} {compiled.evaluations / compiled_wall:10.0f} "
-                  f"{(in_loop - moves) / compiled_wall:7.0%}* "
-                  f"{compiled.evaluations_discarded:10d} "
-                  f"{compiled.best_f:12.2f}  x{wall / compiled_wall:.2f} faster, "
-                  f"{'same' if same else 'DIFFERENT'} numbers")
-    print("  in cost: share of the wall time inside the cost; the rest is the optimizer's"
-          " own work.\n  discarded: rows moved speculatively and thrown away unseen by SPSO's"
-          " asynchronous best and DE's in-place replacement (both exact).\n  compiled loop:"
-          " run(..., row_kernels=True), the asynchronous best priced row by row through the"
-          " problem's compiled cost (algorithms/pso_kernel.py); its cost and moves are one loop:"
-          "\n  * its in-cost share is the loop's time less the same number of moves timed apart\n")
-
-
-def _timed_sweeps(fn, *args):
-    """fn(*args) and the seconds spent in ``pso_kernel.async_terrain_sweep`` meanwhile."""
-    from uavbench.algorithms import pso_kernel
-
-    original, spent = pso_kernel.async_terrain_sweep, [0.0]
-
-    def sweep(*inputs):
-        t0 = time.perf_counter()
-        out = original(*inputs)
-        spent[0] += time.perf_counter() - t0
-        return out
-
-    pso_kernel.async_terrain_sweep = sweep
-    try:
-        return fn(*args), spent[0]
-    finally:
-        pso_kernel.async_terrain_sweep = original
-
-
-def _move_seconds(params, problem, iterations: int) -> float:
-    """Seconds for ``iterations`` compiled moves (eqs. 15-18) of an N x D swarm alone."""
-    from uavbench.algorithms.pso_kernel import move_kernel
-
-    rng = np.random.default_rng(0)
-    lower, upper = (np.asarray(b, dtype=np.float64) for b in problem.bounds)
-    n, dim = params.population_size, lower.shape[0]
-    X = lower + (upper - lower) * rng.random((n, dim))
-    V, R1, R2 = np.zeros((n, dim)), rng.random((n, dim)), rng.random((n, dim))
-    vmax, best = params.velocity_fraction * (upper - lower), X[0].copy()
-    move = lambda: move_kernel(X, V, X, R1, R2, best, 0.9, params.cognitive,  # noqa: E731
-                               params.social, vmax, lower, upper, params.boundary == "mirror")
-    move()
-    t0 = time.perf_counter()
-    for _ in range(iterations):
-        move()
-    return time.perf_counter() - t0
+        params, rng = algorithm.Params(), partial(run_rng, 0, key, problem.name)
+        run(algorithm, params, target, Budget(iterations=2), rng(), 1000, True)
+        # the same run asked and told, its swarms recorded, to price them again alone
+        recorded = _Recorded(target)
+        told = run(algorithm, params, recorded, budget, rng(), 1000)
+        walls = {True: [], False: []}
+        for _ in range(REPEATS):
+            for sweeps in (True, False):
+                result, wall = timed(run, algorithm, params, target, budget, rng(), 1000,
+                                     sweeps)
+                walls[sweeps].append(wall)
+                if sweeps:
+                    swept = result
+        wall, told_wall = min(walls[True]), min(walls[False])
+        alone = min(cost_alone(target, recorded.swarms, swept.evaluations)
+                    for _ in range(REPEATS))
+        same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
+        print(f"  {algorithm.label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
+              f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
+              f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
+              f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
+    print("  ask/tell: the same run without the compiled sweeps (PSO, FWL-PSO, SPSO, DE have"
+          " one: algorithms/pso_kernel.py,\n  de_kernel.py); ratio = ask/tell wall / wall."
+          " in cost: the run's evaluations priced again alone, in\n  order, through the"
+          " problem (kernel.cost_swarm), as a share of the wall time; the rest is the"
+          " optimizer's\n  own work. discarded: rows moved speculatively and thrown away"
+          " unseen (SPSO's and DE's exact\n  asynchronous updates speculate when asked and"
+          " told). A run that differs from ask/tell's is flagged.\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
