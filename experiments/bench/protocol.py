@@ -272,9 +272,19 @@ def scaling(problem, data_dir: str | None) -> None:
         cells = [f"{value}: {1e6 / rate:6.2f} us/path (x{rows[0][1] / rate:4.1f})"
                  for value, rate in rows]
         print(f"  {label:12s} " + "  ".join(cells))
-    rows = [(n, evals_per_second(problem, n)) for n in (50, 500, 5000)]
-    cells = [f"{n}: {rate:10.0f} paths/s" for n, rate in rows]
-    print("  swarm size (evaluate, random paths) " + "  ".join(cells))
+    from uavbench.experiments.bench.cost import rate
+
+    # the same 5,000 random paths as swarms of 50, 500 and 5,000 (one small swarm priced
+    # again and again would stay in cache and flatter the small sizes)
+    lower, upper = problem.bounds
+    X = lower + (upper - lower) * np.random.default_rng(0).random((5000, problem.dim))
+    rates = {50: 0.0, 500: 0.0, 5000: 0.0}
+    for _ in range(5):  # interleaved, best of each
+        for n in rates:
+            rates[n] = max(rates[n], rate(_in_swarms_of(problem.evaluate, n), X, 2))
+    cells = [f"{n}: {value:10,.0f} paths/s" for n, value in rates.items()]
+    print("  swarm size (evaluate, the same 5,000 random paths) " + "  ".join(cells) +
+          f"  (5000 / 500: x{rates[5000] / rates[500]:.2f})")
     near_feasible(problem, data_dir)
 
 
