@@ -30,6 +30,13 @@ def _problem(name: str, cost: str, encoding: str, backend: str = "numba"):
     return build_problem(fields)
 
 
+def _both_ways(algorithm, params, problem, seed: int):
+    """The same 8-iteration run asked and told, then through the algorithm's sweep."""
+    return tuple(run(algorithm, params, problem, Budget(iterations=8),
+                     run_rng(seed, algorithm.name, problem.name), max_redraws=1000,
+                     row_kernels=row_kernels) for row_kernels in (False, True))
+
+
 @pytest.mark.parametrize("cost", ["spso", "paper"])
 @pytest.mark.parametrize(("encoding", "algorithm", "params"), [
     ("spherical", SPSO, SPSO.Params(population_size=40)),
@@ -37,12 +44,7 @@ def _problem(name: str, cost: str, encoding: str, backend: str = "numba"):
 ])
 @pytest.mark.parametrize("seed", [0, 3])
 def test_compiled_loop_equals_the_speculative_update(cost, encoding, algorithm, params, seed):
-    problem = _problem("e1", cost, encoding)
-    def once(row_kernels: bool):
-        return run(algorithm, params, problem, Budget(iterations=8),
-                   run_rng(seed, algorithm.name, problem.name), max_redraws=1000,
-                   row_kernels=row_kernels)
-    speculative, compiled = once(False), once(True)
+    speculative, compiled = _both_ways(algorithm, params, _problem("e1", cost, encoding), seed)
     assert compiled.best_f == speculative.best_f
     assert np.array_equal(compiled.best_x, speculative.best_x)
     assert compiled.curve.equals(speculative.curve)
@@ -101,13 +103,7 @@ FWLPSO = ALGORITHMS["fwlpso"]
 def test_synchronous_sweep_equals_ask_and_tell(cost, encoding, algorithm, params, seed):
     """The blocked move-price-improve pass (``pso_kernel.sync_terrain_sweep``) gives ask/tell's
     numbers: populations of whole and partial blocks of 32, both PSO and FWL-PSO."""
-    problem = _problem("e1", cost, encoding)
-
-    def once(row_kernels: bool):
-        return run(algorithm, params, problem, Budget(iterations=8),
-                   run_rng(seed, algorithm.name, problem.name), max_redraws=1000,
-                   row_kernels=row_kernels)
-    told, swept = once(False), once(True)
+    told, swept = _both_ways(algorithm, params, _problem("e1", cost, encoding), seed)
     assert swept.best_f == told.best_f
     assert np.array_equal(swept.best_x, told.best_x)
     assert swept.curve.equals(told.curve)

@@ -367,6 +367,27 @@ def cartesian_paths(X: np.ndarray, start: np.ndarray, end: np.ndarray, x: np.nda
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def decode_and_price(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
+                     out: np.ndarray, work: tuple, spherical: bool, start: np.ndarray,
+                     end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
+                     azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
+                     zmin: float, zmax: float, cp: np.ndarray) -> None:
+    """The rows X (m, D) decoded into x, y, z (m, K+2), and their cost and terms in out
+    (m, 5) by the variant's kernel (``full=False``): the step ``cost_row`` and
+    ``price_rows`` share."""
+    if spherical:
+        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
+    else:
+        cartesian_paths(X, start, end, x, y, z)
+    if variant == 0:
+        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                  cp[6], cp[7], cp[8], cp[9], False, out, work)
+    else:
+        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
+                   cp[6], False, out, work)
+
+
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray,
              work: tuple, spherical: bool, start: np.ndarray, end: np.ndarray, ncols: float,
              nrows: float, zlo: float, zhi: float, azimuth_from_y: bool, variant: int,
@@ -386,16 +407,8 @@ def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np
     float operation. A caller passes the arguments by name (an inlined function takes no
     ``*args``).
     """
-    if spherical:
-        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
-    else:
-        cartesian_paths(X, start, end, x, y, z)
-    if variant == 0:
-        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                  cp[6], cp[7], cp[8], cp[9], False, out, work)
-    else:
-        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                   cp[6], False, out, work)
+    decode_and_price(X, x, y, z, out, work, spherical, start, end, ncols, nrows, zlo, zhi,
+                     azimuth_from_y, variant, H, threats, zmin, zmax, cp)
     return out[0, 0]
 
 
@@ -411,16 +424,8 @@ def price_rows(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray, z
     """costs[i] = the cost of row X[i] for a block of m <= BLOCK rows, with x, y, z (m, K+2)
     and out (m, 5) as scratch: ``cost_row``'s steps on m rows at once (each row is priced
     alone, so a row's cost does not depend on the block it is in)."""
-    if spherical:
-        spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
-    else:
-        cartesian_paths(X, start, end, x, y, z)
-    if variant == 0:
-        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                  cp[6], cp[7], cp[8], cp[9], False, out, work)
-    else:
-        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                   cp[6], False, out, work)
+    decode_and_price(X, x, y, z, out, work, spherical, start, end, ncols, nrows, zlo, zhi,
+                     azimuth_from_y, variant, H, threats, zmin, zmax, cp)
     for i in range(X.shape[0]):
         costs[i] = out[i, 0]
 
