@@ -15,6 +15,12 @@ earlier targets that was really replaced. Every kept trial then saw exactly what
 particle-by-particle loop shows it; the rest are discarded unseen (``State.discarded``) and
 asked again. The result equals the sequential loop with N function evaluations per
 generation; the discarded rows cost wall time only, and few when few trials are accepted.
+
+Where the problem has a compiled one-row cost and the run allows it (``run(...,
+row_kernels=True)``, as stored runs do), ``sweep`` runs a whole generation in one compiled
+pass instead (``de_kernel.in_place_terrain_sweep``): blocks of independent trials priced
+together, the trials that depend on the block's earlier targets alone in their turn; the
+same numbers, with nothing discarded.
 """
 
 from __future__ import annotations
@@ -243,7 +249,7 @@ def settle_reference(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.n
 
 def sweep(params: Params, state: State, rng: np.random.Generator,
           row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """One in-place generation priced row by row by a compiled cost, or None.
+    """One in-place generation priced through a compiled cost, nothing discarded, or None.
 
     The runner calls it (``run(..., row_kernels=True)``) with the problem's ``row_kernel()``
     and counts and checks the N costs it returns: the generation's randoms drawn as ``ask``

@@ -21,7 +21,9 @@ the run allows it (``run(..., row_kernels=True)``), ``sweep`` does the whole ite
 compiled particle loop instead (``algorithms/pso_kernel.py``): the same random draws and
 float operations, so the same numbers, with no row discarded. The algorithm still never
 calls the objective itself: the runner hands it the problem's kernel and checks and counts
-every cost the sweep returns. Speculation stays the path for every other problem.
+every cost the sweep returns. Speculation stays the path for every other problem. In
+synchronous mode (PSO, FWL-PSO) ``sweep`` moves, prices and updates the personal bests of
+blocks of particles in one compiled pass (``pso_kernel.sync_terrain_sweep``), the same numbers.
 """
 
 from __future__ import annotations

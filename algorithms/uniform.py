@@ -12,6 +12,8 @@ The PCG64 details (O'Neill 2014; numpy's ``random/src/pcg64``): multiplier
 a = 2549297995355413924 * 2^64 + 4865540595714422341, output XSL-RR
 rotr64(hi(s) ^ lo(s), s >> 122) of the state after the step, and the double
 (x >> 11) * 2^-53. Any other bit generator, and small draws, go to ``rng.random``.
+The state is read and written where numpy keeps it (``_state_words``), not through the
+``state`` dict, whose round trip cost about a quarter of a 15,000-draw call.
 """
 
 from __future__ import annotations

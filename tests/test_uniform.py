@@ -58,6 +58,9 @@ def test_the_state_is_read_in_place_for_numpys_pcg64():
     assert (int(words[1]) << 64) | int(words[0]) == state["state"]
     rng.random(3)  # numpy's own draws move the same memory
     assert (int(words[1]) << 64) | int(words[0]) == rng.bit_generator.state["state"]["state"]
+    # and so does setting the state through the dict: the fast path follows it
+    rng.bit_generator.state = np.random.default_rng(99).bit_generator.state
+    assert np.array_equal(uniform(rng, (500, 30)), np.random.default_rng(99).random((500, 30)))
 
 
 def test_without_the_in_place_state_the_state_dict_gives_the_same(monkeypatch):
