@@ -60,6 +60,24 @@ def test_the_kernels_read_a_float32_dem_only_where_it_holds_every_height_exactly
     assert np.array_equal(compact_dem(inexact), inexact)
 
 
+def test_a_shared_read_only_dem_is_converted_once_and_any_other_each_time():
+    from uavbench.problems.terrain.kernel import compact_dem
+
+    shared = np.array([[1.5, 250.25], [0.0, -3.0]])
+    shared.setflags(write=False)
+    first = compact_dem(shared)
+    assert compact_dem(shared) is first and not first.flags.writeable
+    writable = np.array([[1.5, 250.25], [0.0, -3.0]])
+    before = compact_dem(writable)
+    writable[0, 0] = 7.25  # a writable DEM may change between problems: no stale copy
+    assert compact_dem(writable) is not before and compact_dem(writable)[0, 0] == 7.25
+    view = shared[:, :1]  # a view of someone else's data is not trusted either
+    assert compact_dem(view) is not compact_dem(view)
+    # the loader's DEM is such a shared array: two problems on it read one compact copy
+    a, b = build_problem(read_config("e1")), build_problem(read_config("e1"))
+    assert a.row_kernel()[1][9] is b.row_kernel()[1][9]
+
+
 @pytest.mark.parametrize("encoding", ["cartesian", "spherical"])
 def test_a_float32_dem_prices_as_the_float64_one(encoding):
     problem = build_problem({**read_config("e1"), "encoding": encoding})

@@ -20,6 +20,7 @@ The output ``out`` is (N, 5): cost, then the variant's four terms in order.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 from numba import njit
@@ -470,7 +471,29 @@ def compact_dem(H: np.ndarray) -> np.ndarray:
     """The DEM as the kernels read it: float32 where every height is a float32 exactly (then
     every lookup returns the same float64 value), else float64. Half the bytes keep more of
     the map in cache during a swarm's lookups (s1: the optimizers' runs priced 7-9 % faster,
-    the same numbers)."""
+    the same numbers).
+
+    A read-only array that owns its data (the loader's shared DEMs, which nobody may modify:
+    ``dem._cached_load``) is converted once while it lives, not once per problem (1.6 ms a
+    run on s1, 2-3 % of it); any other array each time."""
+    shared = not H.flags.writeable and H.base is None if isinstance(H, np.ndarray) else False
+    if shared:
+        known = _COMPACT.get(id(H))
+        if known is not None and known[0]() is H:
+            return known[1]
+    compact = _compact(H)
+    if shared:
+        for key in [k for k, (ref, _) in _COMPACT.items() if ref() is None]:
+            del _COMPACT[key]  # arrays that died
+        compact.setflags(write=False)  # shared by every problem on this DEM
+        _COMPACT[id(H)] = (weakref.ref(H), compact)
+    return compact
+
+
+_COMPACT: dict[int, tuple[weakref.ref, np.ndarray]] = {}
+
+
+def _compact(H: np.ndarray) -> np.ndarray:
     H = np.asarray(H)
     compact = H.astype(np.float32)
     if np.array_equal(compact, H):
