@@ -10,9 +10,9 @@ c)``; ``np.minimum(np.maximum(y, lo), hi)`` as two selects that return the bound
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.jit import njit
 
 
 @njit(cache=True)

@@ -9,9 +9,9 @@ numbers drawn by the caller with numpy.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 

@@ -23,9 +23,9 @@ Only a C-contiguous float64 ``P`` takes this path (other layouts reach BLAS anot
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import vector_sum
+from uavbench.jit import njit
 
 
 @njit(cache=True)

@@ -11,9 +11,9 @@ and the random numbers drawn by the caller with numpy.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.jit import njit
 
 
 @njit(cache=True)

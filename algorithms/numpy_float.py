@@ -16,7 +16,8 @@ tests/test_numpy_float.py.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from uavbench.jit import njit
 
 
 @njit(cache=True)

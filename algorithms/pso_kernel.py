@@ -18,9 +18,9 @@ matrices R1, R2, drawn once per iteration by the caller. Tested against the spec
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, cost_row, price_rows, scratch
 
 

@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import vector_sum
+from uavbench.jit import njit
 
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
 

@@ -24,9 +24,9 @@ references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
+from uavbench.jit import njit
 
 
 @njit(cache=True)

@@ -22,8 +22,10 @@ import ctypes
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
+
+from uavbench.jit import njit
 
 MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
 MASK = (1 << 128) - 1

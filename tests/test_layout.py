@@ -24,7 +24,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 OWN = ("algorithms", "problems", "experiments", "paper_figures", "configs", "checks", "paths",
-       "cli", "testing")
+       "cli", "testing", "jit")
 SKIP = {".venv", ".ci-venv", "results", "outputs", "multirun", ".git", "build"}
 CHECK_HELPERS = {"check_positive_int", "check_range", "check_bool", "check_choice",
                  "check_known_fields"}
