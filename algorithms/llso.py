@@ -155,6 +155,12 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
 
     # the learners' new positions and costs (their velocities: pending_V); level 1 unchanged
     P, J = absorb(state.X, state.fitness, state.rows, np.asarray(X, dtype=np.float64), fitness)
+    return _absorbed(params, state, X, fitness, P, J)
+
+
+def _absorbed(params: Params, state: State, X: np.ndarray, fitness: np.ndarray, P: np.ndarray,
+              J: np.ndarray) -> State:
+    """The rest of ``tell`` once the learners are absorbed into (P, J)."""
     # best-so-far after every evaluation (strict "<"; docs/fidelity.md §L7)
     previous = state.best_f
     first = first_best(fitness)
@@ -240,4 +246,22 @@ def relative_improvement(previous: float, current: float) -> float:
     return abs(previous - current) / abs(previous)
 
 
-ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell)
+def sweep(params: Params, state: State, rng: np.random.Generator,
+          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
+    """``tell(ask(...))`` with the learners priced and absorbed in one compiled pass
+    (``swarm_kernel.price_absorb``), or None (ask and tell) before the first ``tell`` or for
+    a kernel other than the terrain problem's. The runner counts and checks the costs."""
+    name, args = row_kernel
+    if name != "terrain" or not state.initialised:
+        return None
+    from uavbench.algorithms.swarm_kernel import price_absorb  # numba loads only here
+
+    state, X = ask(params, state, rng)
+    P, J, fitness, finite = price_absorb(state.X, state.fitness, state.rows, X, args)
+    if not finite:
+        raise ValueError("llso sweep: the moved learners hold non-finite values (NaN or inf)")
+    return _absorbed(params, state, X, fitness, P, J), fitness
+
+
+ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell,
+                      sweep=sweep)

@@ -18,7 +18,9 @@ Bit-identical to the numpy code: the same float operations in the same order (nu
 lo), hi)`` as numpy's SIMD loops compute it: a NaN operand propagates, a tie (+0 against -0)
 returns the second operand (``np_clip``; ``np_maximum``/``np_minimum`` state the rules).
 The random numbers are drawn by the caller, in numpy. Tested bit for bit against the numpy
-references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py).
+references (tests/test_llso_kernel.py, tests/test_tpcso_kernel.py). ``price_absorb`` is both
+algorithms' ``sweep`` (stored runs on terrain): the moved rows priced through the problem's
+compiled cost and absorbed in one pass (tests/test_swarm_sweeps.py).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
 from uavbench.jit import njit
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 
 @njit(cache=True)
@@ -137,6 +140,31 @@ def absorb(X, J, rows, Xr, Jr):
             P[i, d] = Xr[j, d]
         F[i] = Jr[j]
     return P, F
+
+
+@njit(cache=True)
+def price_absorb(X, J, rows, Xr, kernel):
+    """The moved rows Xr priced by the problem's cost and absorbed: (P, F, costs, finite).
+
+    ``kernel.price_rows`` in blocks of ``BLOCK`` (the costs ``evaluate`` computes), then
+    ``absorb``; False (nothing priced) if Xr holds NaN or inf, as ``evaluate`` refuses it.
+    """
+    m, dim = Xr.shape
+    costs = np.empty(m)
+    for j in range(m):
+        for d in range(dim):
+            if not np.isfinite(Xr[j, d]):
+                return X, J, costs, False
+    x, y, z, out, work = block_scratch(dim)
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    for b in range(0, m, BLOCK):
+        k = min(BLOCK, m - b)
+        price_rows(Xr[b:b + k], costs[b:b + k], x[:k], y[:k], z[:k], out[:k], work, spherical,
+                   start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+                   zmin, zmax, cp)
+    P, F = absorb(X, J, rows, Xr, costs)
+    return P, F, costs, True
 
 
 @njit(cache=True)

@@ -152,6 +152,12 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     # the losers' new positions and costs (their velocities: pending_V); winners unchanged
     P, J = absorb(state.X, state.fitness, state.losers, np.asarray(X, dtype=np.float64),
                   fitness)
+    return _absorbed(params, state, X, fitness, P, J)
+
+
+def _absorbed(params: Params, state: State, X: np.ndarray, fitness: np.ndarray, P: np.ndarray,
+              J: np.ndarray) -> State:
+    """The rest of ``tell`` once the losers are absorbed into (P, J)."""
     # best-so-far (strict "<"); winners were not moved, so only the losers can improve it
     first = first_best(fitness)
     if fitness[first] < state.best_f:
@@ -220,5 +226,22 @@ def phase_attractors_reference(params: Params, state: State, current: int) -> np
     return np.stack([a, a])
 
 
+def sweep(params: Params, state: State, rng: np.random.Generator,
+          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
+    """``tell(ask(...))`` with the losers priced and absorbed in one compiled pass
+    (``swarm_kernel.price_absorb``), or None (ask and tell) before the first ``tell`` or for
+    a kernel other than the terrain problem's. The runner counts and checks the costs."""
+    name, args = row_kernel
+    if name != "terrain" or not state.initialised:
+        return None
+    from uavbench.algorithms.swarm_kernel import price_absorb  # numba loads only here
+
+    state, X = ask(params, state, rng)
+    P, J, fitness, finite = price_absorb(state.X, state.fitness, state.losers, X, args)
+    if not finite:
+        raise ValueError("tpcso sweep: the moved losers hold non-finite values (NaN or inf)")
+    return _absorbed(params, state, X, fitness, P, J), fitness
+
+
 ALGORITHM = Algorithm(name="tpcso", label="TPCSO (reconstructed)", Params=Params, init=init,
-                      ask=ask, tell=tell, reconstructed=True)
+                      ask=ask, tell=tell, reconstructed=True, sweep=sweep)

@@ -224,13 +224,14 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
               f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
               f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
-    print("  ask/tell: the same run without the compiled sweeps (PSO, FWL-PSO, SPSO, DE have"
-          " one: algorithms/pso_kernel.py,\n  de_kernel.py); ratio = ask/tell wall / wall."
-          " in cost: the run's evaluations priced again alone, in\n  order, through the"
-          " problem (kernel.cost_swarm), as a share of the wall time; the rest is the"
-          " optimizer's\n  own work. discarded: rows moved speculatively and thrown away"
-          " unseen (SPSO's and DE's exact\n  asynchronous updates speculate when asked and"
-          " told). A run that differs from ask/tell's is flagged.\n")
+    print("  ask/tell: the same run without the compiled sweeps (PSO, FWL-PSO, SPSO, DE, LL-PSO"
+          " and TPCSO have one:\n  algorithms/pso_kernel.py, de_kernel.py, swarm_kernel.py);"
+          " ratio = ask/tell wall / wall. in cost: the run's\n  evaluations priced again"
+          " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
+          "  wall time; the rest is the optimizer's own work. discarded: rows moved"
+          " speculatively and thrown\n  away unseen (SPSO's and DE's exact asynchronous"
+          " updates speculate when asked and told). A run\n  that differs from ask/tell's is"
+          " flagged.\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
