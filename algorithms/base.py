@@ -151,3 +151,27 @@ def as_bounds(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndar
         raise ValueError("bounds: lower and upper must be 1-D arrays of one shape, "
                          "with lower <= upper")
     return lower, upper
+
+
+def absorbing_sweep(ask: Callable[..., Any], absorbed: Callable[..., Any], moved: str,
+                    owner: str) -> Callable[..., Any]:
+    """The ``sweep`` of an algorithm whose ``ask`` moves the rows ``state.<moved>`` and whose
+    ``tell`` absorbs them (LL-PSO, TPCSO): ``ask``, then the moved rows priced by the terrain
+    problem's compiled cost and absorbed in one pass (``swarm_kernel.price_absorb``), then
+    the rest of ``tell`` (``absorbed(params, state, X, fitness, P, J)``). None (the runner
+    asks and tells) before the first ``tell`` or for another kernel; the runner counts and
+    checks the costs it returns."""
+    def sweep(params: Any, state: Any, rng: np.random.Generator,
+              row_kernel: tuple[str, tuple]) -> tuple[Any, np.ndarray] | None:
+        name, args = row_kernel
+        if name != "terrain" or not state.initialised:
+            return None
+        from uavbench.algorithms.swarm_kernel import price_absorb  # numba loads only here
+
+        state, X = ask(params, state, rng)
+        P, J, fitness, finite = price_absorb(state.X, state.fitness, getattr(state, moved), X,
+                                             args)
+        if not finite:
+            raise ValueError(f"{owner} sweep: the moved rows hold non-finite values (NaN or inf)")
+        return absorbed(params, state, X, fitness, P, J), fitness
+    return sweep

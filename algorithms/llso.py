@@ -26,6 +26,7 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    absorbing_sweep,
     as_bounds,
     clip_to_box,
     evolve,
@@ -246,21 +247,8 @@ def relative_improvement(previous: float, current: float) -> float:
     return abs(previous - current) / abs(previous)
 
 
-def sweep(params: Params, state: State, rng: np.random.Generator,
-          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """``tell(ask(...))`` with the learners priced and absorbed in one compiled pass
-    (``swarm_kernel.price_absorb``), or None (ask and tell) before the first ``tell`` or for
-    a kernel other than the terrain problem's. The runner counts and checks the costs."""
-    name, args = row_kernel
-    if name != "terrain" or not state.initialised:
-        return None
-    from uavbench.algorithms.swarm_kernel import price_absorb  # numba loads only here
-
-    state, X = ask(params, state, rng)
-    P, J, fitness, finite = price_absorb(state.X, state.fitness, state.rows, X, args)
-    if not finite:
-        raise ValueError("llso sweep: the moved learners hold non-finite values (NaN or inf)")
-    return _absorbed(params, state, X, fitness, P, J), fitness
+# tell(ask(...)) with the learners priced and absorbed in one compiled pass
+sweep = absorbing_sweep(ask, _absorbed, "rows", "llso")
 
 
 ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell,

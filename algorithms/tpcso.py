@@ -25,6 +25,7 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    absorbing_sweep,
     as_bounds,
     clip_to_box,
     evolve,
@@ -226,21 +227,8 @@ def phase_attractors_reference(params: Params, state: State, current: int) -> np
     return np.stack([a, a])
 
 
-def sweep(params: Params, state: State, rng: np.random.Generator,
-          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """``tell(ask(...))`` with the losers priced and absorbed in one compiled pass
-    (``swarm_kernel.price_absorb``), or None (ask and tell) before the first ``tell`` or for
-    a kernel other than the terrain problem's. The runner counts and checks the costs."""
-    name, args = row_kernel
-    if name != "terrain" or not state.initialised:
-        return None
-    from uavbench.algorithms.swarm_kernel import price_absorb  # numba loads only here
-
-    state, X = ask(params, state, rng)
-    P, J, fitness, finite = price_absorb(state.X, state.fitness, state.losers, X, args)
-    if not finite:
-        raise ValueError("tpcso sweep: the moved losers hold non-finite values (NaN or inf)")
-    return _absorbed(params, state, X, fitness, P, J), fitness
+# tell(ask(...)) with the losers priced and absorbed in one compiled pass
+sweep = absorbing_sweep(ask, _absorbed, "losers", "tpcso")
 
 
 ALGORITHM = Algorithm(name="tpcso", label="TPCSO (reconstructed)", Params=Params, init=init,
