@@ -15,20 +15,28 @@ from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 
+@njit(cache=True, inline="always")
+def _trial_row(X, i, donors, scale, cross, lower, upper, u):
+    """u = target i's trial against X (``de.trial_vectors_reference``' operations); False if
+    a coordinate is not finite."""
+    a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
+    finite = True
+    for d in range(X.shape[1]):
+        # mutation y = x_a + beta o (x_b - x_c), clipped to the box (np.minimum(np.maximum(y,
+        # lower), upper): numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
+        y = np_clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+        # binomial crossover with the target
+        u[d] = y if cross[i, d] else X[i, d]
+        finite = finite and np.isfinite(u[d])
+    return finite
+
+
 @njit(cache=True)
 def trial_kernel(X, start, stop, donors, scale, cross, lower, upper):
     """Trials of targets start..stop-1: y = x_a + beta o (x_b - x_c), clipped; binomial mix."""
-    dim = X.shape[1]
-    U = np.empty((stop - start, dim))
+    U = np.empty((stop - start, X.shape[1]))
     for i in range(start, stop):
-        a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
-        for d in range(dim):
-            # mutation, clipped to the box (np.minimum(np.maximum(y, lower), upper))
-            y = X[a, d] + scale[i, d] * (X[b, d] - X[c, d])
-            # (numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
-            y = np_clip(y, lower[d], upper[d])
-            # binomial crossover with the target
-            U[i - start, d] = y if cross[i, d] else X[i, d]
+        _trial_row(X, i, donors, scale, cross, lower, upper, U[i - start])
     return U
 
 
@@ -101,19 +109,6 @@ def mask_kernel(U, rate, j_rand):
             cross[i, d] = U[i, d] <= rate
         cross[i, j_rand[i]] = True
     return cross
-
-
-@njit(cache=True, inline="always")
-def _trial_row(X, i, donors, scale, cross, lower, upper, u):
-    """u = target i's trial against X: ``trial_kernel``'s operations; False if not finite."""
-    a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
-    finite = True
-    for d in range(X.shape[1]):
-        # mutation y = x_a + beta o (x_b - x_c), clipped; binomial crossover
-        y = np_clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
-        u[d] = y if cross[i, d] else X[i, d]
-        finite = finite and np.isfinite(u[d])
-    return finite
 
 
 @njit(cache=True)

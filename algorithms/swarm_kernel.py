@@ -29,7 +29,7 @@ import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
 from uavbench.jit import njit
-from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
+from uavbench.problems.terrain.kernel import cost_swarm
 
 
 @njit(cache=True)
@@ -146,23 +146,12 @@ def absorb(X, J, rows, Xr, Jr):
 def price_absorb(X, J, rows, Xr, kernel):
     """The moved rows Xr priced by the problem's cost and absorbed: (P, F, costs, finite).
 
-    ``kernel.price_rows`` in blocks of ``BLOCK`` (the costs ``evaluate`` computes), then
-    ``absorb``; False (nothing priced) if Xr holds NaN or inf, as ``evaluate`` refuses it.
+    ``kernel.cost_swarm`` (the costs ``evaluate`` computes), then ``absorb``; False (nothing
+    priced) if Xr holds NaN or inf, as ``evaluate`` refuses it.
     """
-    m, dim = Xr.shape
-    costs = np.empty(m)
-    for j in range(m):
-        for d in range(dim):
-            if not np.isfinite(Xr[j, d]):
-                return X, J, costs, False
-    x, y, z, out, work = block_scratch(dim)
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    for b in range(0, m, BLOCK):
-        k = min(BLOCK, m - b)
-        price_rows(Xr[b:b + k], costs[b:b + k], x[:k], y[:k], z[:k], out[:k], work, spherical,
-                   start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-                   zmin, zmax, cp)
+    costs = np.empty(Xr.shape[0])
+    if not cost_swarm(Xr, costs, *kernel):
+        return X, J, costs, False
     P, F = absorb(X, J, rows, Xr, costs)
     return P, F, costs, True
 

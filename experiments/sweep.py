@@ -215,8 +215,8 @@ def freeze_after_first_run() -> None:
 
     They are the imports, the loaded kernels and the caches, which live as long as the
     worker. Without it, every full collection of the cyclic garbage collector walks them
-    all. That took about 90 ms a time, some eleven times per 160 runs of a worker (1.1-1.3 s
-    of its time between runs); frozen, 0.4 s. Objects made later are collected as before.
+    all, about 90 ms a time: per worker and 160 table2 runs, 1.8-2.0 s in the collector,
+    against 0.3-0.4 s frozen. Objects made later are collected as before.
     """
     if not _FROZEN:
         _FROZEN.append(True)
