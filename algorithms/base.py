@@ -175,3 +175,4 @@ def absorbing_sweep(ask: Callable[..., Any], absorbed: Callable[..., Any], moved
             raise ValueError(f"{owner} sweep: the moved rows hold non-finite values (NaN or inf)")
         return absorbed(params, state, X, fitness, P, J), fitness
     return sweep
+

@@ -6,7 +6,7 @@ then updates its personal best (eq. 19, strict "<") and the global best (strict 
 speculative batched update in ``pso.py`` computes the same numbers from swarm-wide numpy
 operations, but evaluates and discards the rows moved after each improvement; this loop
 prices each particle exactly once, through a problem's compiled one-row cost
-(``problem.row_kernel()``, e.g. ``problems.terrain.kernel.cost_row``).
+(``problem.row_kernel()``: ``problems.terrain.kernel.decode_rows`` and ``price_until``).
 
 Bit-identical to ``pso.move``: the same float operations in the same order (numpy's
 ``c1 * R1 * (Xp - X)`` is ``(c1 R1)(Xp - X)``; the clips of eqs. (16c), (18c) are numpy's
@@ -21,7 +21,13 @@ import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip
 from uavbench.jit import njit
-from uavbench.problems.terrain.kernel import BLOCK, block_scratch, cost_row, price_rows, scratch
+from uavbench.problems.terrain.kernel import (
+    BLOCK,
+    block_scratch,
+    decode_rows,
+    price_rows,
+    price_until,
+)
 
 
 @njit(cache=True)
@@ -39,37 +45,71 @@ def _move(xi, vi, xpi, r1, r2, gi, w, c1, c2, vmax, lo, hi, mirror):
 
 
 @njit(cache=True)
+def _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, b, lo, hi,
+                Xb, Vb):
+    """Particles b + lo .. b + hi - 1 moved with ``attractor`` into rows lo..hi-1 of Xb, Vb."""
+    for j in range(lo, hi):
+        i = b + j
+        for d in range(X.shape[1]):
+            Vb[j, d], Xb[j, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
+                                       attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
+                                       mirror)
+
+
+@njit(cache=True)
 def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax, lower,
                         upper, mirror, fitness, kernel):
     """Move and price particles 0..N-1 in turn, in place; returns (best_f, index or -1).
 
     ``attractor`` is updated in place to the new global best; the index is that of the
     last particle that improved it (-1: none did). ``fitness`` receives every row's cost.
+
+    Each particle moves with the global best of its turn and is priced once. In blocks of
+    ``BLOCK``: the block is moved with the current best and priced in order in one pass
+    (``kernel.price_until``) up to the first row that beats the best; that row becomes the
+    best and the rest of the block moves again from its own unchanged (x, v, x_p) with the
+    new one before its pricing goes on. So nothing is priced twice or thrown away, and the
+    numbers are those of the particle-by-particle loop (``pso.py``'s asynchronous update).
     """
     n, dim = X.shape
-    k2 = dim // 3 + 2
-    x, y, z, out = np.empty((1, k2)), np.empty((1, k2)), np.empty((1, k2)), np.empty((1, 5))
-    work = scratch(k2)
-    # the problem's cost arguments, named: an inlined cost_row takes no *args
+    x, y, z, out, work = block_scratch(dim)
+    Xb, Vb = np.empty((BLOCK, dim)), np.empty((BLOCK, dim))
+    # the problem's cost arguments, named: an inlined cost function takes no *args
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     improved = -1
-    for i in range(n):
-        for d in range(dim):
-            V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
-                                     attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
-                                     mirror)
-        f = cost_row(X[i:i + 1], x, y, z, out, work, spherical, start, end, ncols, nrows, zlo,
-                     zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-        fitness[i] = f
-        # personal best, eq. (19); then the global best, both strict "<"
-        if f < Jp[i]:
-            Jp[i] = f
-            Xp[i, :] = X[i, :]
-        if f < best_f:
-            best_f = f
-            attractor[:] = Xp[i, :]
-            improved = i
+    for b in range(0, n, BLOCK):
+        m = min(BLOCK, n - b)
+        # the block's moves, eqs. (15)-(18), with the best so far; their paths
+        _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, b, 0,
+                    m, Xb, Vb)
+        decode_rows(Xb[:m], x[:m], y[:m], z[:m], spherical, start, end, ncols, nrows, zlo, zhi,
+                    azimuth_from_y)
+        r = 0
+        while r < m:
+            # priced in order up to the first row that beats the global best
+            stop = price_until(x[:m], y[:m], z[:m], out[:m], work, r, best_f, variant, H,
+                               threats, zmin, zmax, cp)
+            last = min(stop, m - 1)
+            for j in range(r, last + 1):  # the particles' turns, in order
+                i = b + j
+                X[i, :], V[i, :] = Xb[j, :], Vb[j, :]
+                f = out[j, 0]
+                fitness[i] = f
+                # personal best, eq. (19); then the global best, both strict "<"
+                if f < Jp[i]:
+                    Jp[i] = f
+                    Xp[i, :] = X[i, :]
+                if f < best_f:
+                    best_f = f
+                    attractor[:] = Xp[i, :]
+                    improved = i
+            r = last + 1
+            if stop < m and r < m:  # the rest of the block moves again with the new best
+                _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper,
+                            mirror, b, r, m, Xb, Vb)
+                decode_rows(Xb[r:m], x[r:m], y[r:m], z[r:m], spherical, start, end, ncols,
+                            nrows, zlo, zhi, azimuth_from_y)
     return best_f, improved
 
 

@@ -175,6 +175,26 @@ def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarra
     return out
 
 
+def words_between(before: dict, after: dict) -> int:
+    """How many 64-bit outputs numpy's PCG64 drew between two of its ``state`` dicts (the
+    stream's distance, O(128)): the least d with s_after = a^d s_before + c (a^(d-1) + ...
+    + 1) mod 2^128, found bit by bit, each bit of d fixed by the step a^(2^k) (the LCG
+    distance of Brown 1994, "Random number generation with arbitrary strides"). A 32-bit
+    draw is half an output; a double, one. The bench counts a run's draws with it."""
+    if before.get("bit_generator") != "PCG64" or after.get("bit_generator") != "PCG64":
+        raise ValueError("words_between: both states must be PCG64's (bit_generator.state)")
+    current, target = before["state"]["state"], after["state"]["state"]
+    if before["state"]["inc"] != after["state"]["inc"]:
+        raise ValueError("words_between: the states belong to different streams (inc differs)")
+    a, c, bit, distance = MULTIPLIER, before["state"]["inc"], 1, 0
+    while current != target:
+        if (current ^ target) & bit:  # this bit of the distance is 1: step by a^(2^k)
+            current = (a * current + c) & MASK
+            distance |= bit
+        c, a, bit = ((a + 1) * c) & MASK, (a * a) & MASK, bit << 1
+    return distance
+
+
 def uniform_between(rng: np.random.Generator, low: float, high: float,
                     shape: int | tuple[int, ...]) -> np.ndarray:
     """``rng.uniform(low, high, shape)`` for scalar bounds: low + (high - low) u, the same

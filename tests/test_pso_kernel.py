@@ -207,3 +207,34 @@ def test_compiled_personal_best_equals_the_numpy_reference():
         improve_personal_best(Xp[rows], Jp[rows], X[::2][:3], J[::2][:3]),
         improve_personal_best_reference(Xp[rows], Jp[rows], X[::2][:3], J[::2][:3]),
         strict=True))
+
+
+@pytest.mark.parametrize("cost", ["paper", "spso"])
+def test_price_until_prices_in_order_up_to_the_first_row_below_the_threshold(cost):
+    from uavbench.problems.terrain.kernel import block_scratch, decode_rows, price_until
+
+    problem, params = _problem("e1", cost, "spherical"), SPSO.Params(population_size=40)
+    rng, counter = np.random.default_rng(4), Counter()
+    state = start(SPSO, params, problem, rng, counter, max_redraws=1000)
+    for _ in range(5):  # personal bests of a short run: a mix of feasible and infeasible
+        state = iterate(SPSO, params, state, problem, rng, counter)
+    X = np.ascontiguousarray(state.Xp[:20])
+    costs = problem.evaluate(X)
+    feasible = np.flatnonzero(np.isfinite(costs))
+    assert feasible.size >= 3
+    (spherical, origin, goal, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = problem.row_kernel()[1]
+    x, y, z, out, work = block_scratch(problem.dim)
+    decode_rows(X, x[:20], y[:20], z[:20], spherical, origin, goal, ncols, nrows, zlo, zhi,
+                azimuth_from_y)
+    for first in (0, int(feasible[1])):
+        threshold = np.sort(costs[first:][np.isfinite(costs[first:])])[1]  # 2nd cheapest
+        below = first + int(np.flatnonzero(costs[first:] < threshold)[0])
+        stop = price_until(x[:20], y[:20], z[:20], out[:20], work, first, threshold, variant,
+                           H, threats, zmin, zmax, cp)
+        assert stop == below
+        assert np.array_equal(out[first:stop + 1, 0], costs[first:stop + 1])
+    # no threshold: every row priced, the row count returned
+    assert price_until(x[:20], y[:20], z[:20], out[:20], work, 0, -np.inf, variant, H,
+                       threats, zmin, zmax, cp) == 20
+    assert np.array_equal(out[:20, 0], costs)

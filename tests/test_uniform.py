@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavbench.algorithms.uniform import SMALL, uniform
+from uavbench.algorithms.uniform import SMALL, uniform, words_between
 
 
 @pytest.mark.parametrize("shape", [SMALL, SMALL + 1, SMALL + 2, SMALL + 3, (500, 30),
@@ -70,3 +70,27 @@ def test_without_the_in_place_state_the_state_dict_gives_the_same(monkeypatch):
     ours, numpy = np.random.default_rng(21), np.random.default_rng(21)
     assert np.array_equal(module.uniform(ours, (500, 30)), numpy.random((500, 30)))
     assert ours.bit_generator.state == numpy.bit_generator.state
+
+
+@pytest.mark.parametrize("draws", [0, 1, 7, 30_000])
+def test_words_between_counts_the_doubles_drawn(draws):
+    rng = np.random.default_rng(draws)
+    before = rng.bit_generator.state
+    rng.random(draws)
+    assert words_between(before, rng.bit_generator.state) == draws
+
+
+def test_words_between_inverts_numpys_advance():
+    bit_generator = np.random.PCG64(3)
+    before = bit_generator.state
+    steps = (1 << 90) + 12345  # far beyond any run: every bit of the distance is tried
+    bit_generator.advance(steps)
+    assert words_between(before, bit_generator.state) == steps
+
+
+def test_words_between_refuses_two_streams_and_other_generators():
+    one, two = np.random.PCG64(1).state, np.random.PCG64(2).state
+    with pytest.raises(ValueError, match="different streams"):
+        words_between(one, two)
+    with pytest.raises(ValueError, match="PCG64's"):
+        words_between(np.random.MT19937(1).state, one)

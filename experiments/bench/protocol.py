@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from uavbench.algorithms import ALGORITHMS
+from uavbench.algorithms.uniform import uniform, words_between
 from uavbench.checks import ArgumentParser
 from uavbench.experiments.runner import Budget, run
 from uavbench.experiments.seeding import run_rng
@@ -178,6 +179,20 @@ class _Recorded:
         return self.problem.evaluate(X)
 
 
+def draw_time(words: int = 30_000) -> float:
+    """Seconds per 64-bit output of this suite's compiled PCG64 stream (``uniform``): the
+    best of 7 rounds of 30,000 doubles."""
+    rng = np.random.default_rng(0)
+    uniform(rng, words)  # compiled
+    best = np.inf
+    for _ in range(7):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            uniform(rng, words)
+        best = min(best, (time.perf_counter() - t0) / (20 * words))
+    return best
+
+
 def cost_alone(problem, swarms: list[np.ndarray], evaluations: int) -> float:
     """Seconds to price a run's rows again through ``problem.evaluate``, in the run's order,
     scaled to its counted evaluations (speculation's discarded rows are priced too, then
@@ -196,9 +211,10 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
     print("3. every registered algorithm as the stores run it (compiled sweeps on) against the same"
           f" run asked and told;\n  best of {REPEATS} alternated runs each, after a 2-iteration"
           " warm-up run")
+    per_word = draw_time()
     print(f"  {'algorithm':24s} {'wall s':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
-          f"{'evals/s':>9s} {'in cost':>8s} {'discarded':>10s} {'ask/tell':>9s} "
-          f"{'final cost':>11s}")
+          f"{'evals/s':>9s} {'in cost':>8s} {'draws':>6s} {'ceiling':>8s} {'discarded':>10s} "
+          f"{'ask/tell':>9s} {'final cost':>11s}")
     for key, algorithm in ALGORITHMS.items():
         encoding = "spherical" if key == "spso" else "cartesian"
         target = problem if encoding == problem.encoding.name else \
@@ -206,8 +222,10 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         params, rng = algorithm.Params(), partial(run_rng, 0, key, problem.name)
         run(algorithm, params, target, Budget(iterations=2), rng(), 1000, True)
         # the same run asked and told, its swarms recorded, to price them again alone
-        recorded = _Recorded(target)
-        told = run(algorithm, params, recorded, budget, rng(), 1000)
+        recorded, generator = _Recorded(target), rng()
+        before = generator.bit_generator.state
+        told = run(algorithm, params, recorded, budget, generator, 1000)
+        words = words_between(before, generator.bit_generator.state)  # the run's draws
         walls = {True: [], False: []}
         for _ in range(REPEATS):
             for sweeps in (True, False):
@@ -220,15 +238,22 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         alone = min(cost_alone(target, recorded.swarms, swept.evaluations)
                     for _ in range(REPEATS))
         same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
+        drawing = words * per_word
         print(f"  {algorithm.label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
               f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
+              f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
               f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
     print("  ask/tell: the same run without the compiled sweeps (PSO, FWL-PSO, SPSO, DE, LL-PSO"
           " and TPCSO have one:\n  algorithms/pso_kernel.py, de_kernel.py, swarm_kernel.py);"
           " ratio = ask/tell wall / wall. in cost: the run's\n  evaluations priced again"
           " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
-          "  wall time; the rest is the optimizer's own work. discarded: rows moved"
+          "  wall time; the rest is the optimizer's own work. draws: the run's random numbers"
+          f" (64-bit PCG64\n  outputs, counted from the generator's states) at {per_word * 1e9:.2f}"
+          " ns each, this process's\n  compiled uniform stream (algorithms/uniform.py), as a"
+          " share of the wall time; ceiling: the in cost\n  share if the optimizer did nothing"
+          " but draw them, cost / (cost + draws): numbers pinned to\n  numpy's stream cannot"
+          " go above it. discarded: rows moved"
           " speculatively and thrown\n  away unseen (SPSO's and DE's exact asynchronous"
           " updates speculate when asked and told). A run\n  that differs from ask/tell's is"
           " flagged.\n")

@@ -153,16 +153,18 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
 @njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
               drone_size, danger_dist, turning_max, climb_max, tan_turn, tan_climb, full, out,
-              work):
+              work, first=0, stop_below=-INF):
     """``spso_kernel`` with the caller's work arrays (``scratch``) and no-arctangent
-    thresholds (``_tan_below`` of the two limits): nothing is allocated."""
+    thresholds (``_tan_below`` of the two limits): nothing is allocated. Rows ``first``..
+    in order, up to the first that costs less than ``stop_below``: its index, else the
+    number of rows (``price_until``)."""
     n_paths, n_pts = x.shape
     n_seg = n_pts - 1
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
     stop_j2 = w_threat != 0.0 and not full  # an infinite J2 settles the cost
     a, dx, dy, da, nxy, k_in, k_out = work
-    for n in range(n_paths):
+    for n in range(first, n_paths):
         j1 = j2 = j3 = j4 = 0.0
         on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
         # J3, altitude over the waypoints: inf below ground (or off the map), else |z - mid|
@@ -220,6 +222,9 @@ def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w
         out[n, 1], out[n, 2], out[n, 3], out[n, 4] = j1, j2, j3, j4
         # cost = b1 J1 + b2 J2 + b3 J3 + b4 J4 (a zero weight drops its term)
         out[n, 0] = weighted_sum(w_length, j1, w_threat, j2, w_altitude, j3, w_smooth, j4)
+        if out[n, 0] < stop_below:  # (an infeasible row, +inf, never stops the loop)
+            return n
+    return n_paths
 
 
 @njit(cache=True)
@@ -232,14 +237,16 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
 def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
-               drone_radius, beta_turn, beta_climb, full, out, work):
-    """``paper_kernel`` with the caller's work arrays (``scratch``): nothing is allocated."""
+               drone_radius, beta_turn, beta_climb, full, out, work, first=0, stop_below=-INF):
+    """``paper_kernel`` with the caller's work arrays (``scratch``): nothing is allocated.
+    Rows ``first``.. in order, up to the first that costs less than ``stop_below``: its
+    index, else the number of rows (``price_until``)."""
     n_paths, n_pts = x.shape
     n_seg = n_pts - 1
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
     a, dx, dy, da, nxy, k_in, k_out = work
-    for n in range(n_paths):
+    for n in range(first, n_paths):
         f_sa = f_tr = f_ac = f_sm = 0.0
         on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
         # F_ac, eqs. (26)-(27): |h - h_bar| in [h_min, h_max], else inf
@@ -282,6 +289,9 @@ def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, 
         out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
         # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
         out[n, 0] = weighted_sum(w_safety, f_sa, w_travel, f_tr, w_altitude, f_ac, w_smooth, f_sm)
+        if out[n, 0] < stop_below:  # (an infeasible row, +inf, never stops the loop)
+            return n
+    return n_paths
 
 
 def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np.ndarray,
@@ -376,16 +386,36 @@ def decode_and_price(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
     """The rows X (m, D) decoded into x, y, z (m, K+2), and their cost and terms in out
     (m, 5) by the variant's kernel (``full=False``): the step ``cost_row`` and
     ``price_rows`` share."""
+    decode_rows(X, x, y, z, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y)
+    price_until(x, y, z, out, work, 0, -INF, variant, H, threats, zmin, zmax, cp)
+
+
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def decode_rows(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, spherical: bool,
+                start: np.ndarray, end: np.ndarray, ncols: float, nrows: float, zlo: float,
+                zhi: float, azimuth_from_y: bool) -> None:
+    """The rows X (m, D) decoded into the whole paths x, y, z (m, K+2)."""
     if spherical:
         spherical_paths_kernel(X, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, x, y, z)
     else:
         cartesian_paths(X, start, end, x, y, z)
+
+
+@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+def price_until(x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray, work: tuple,
+                first: int, stop_below: float, variant: int, H: np.ndarray,
+                threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> int:
+    """The decoded paths ``first``.. priced in order into out (m, 5) by the variant's kernel
+    (``full=False``), up to the first that costs less than ``stop_below``: its index, else
+    m. An exact asynchronous loop prices a block of rows in one pass with it and stops where
+    the global best changes (``pso_kernel.async_terrain_sweep``): the rows' loop in one
+    piece is a fifth faster a row than priced one at a time (SPSO's spherical swarms on s1:
+    460 against 585 ns)."""
     if variant == 0:
-        spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                  cp[6], cp[7], cp[8], cp[9], False, out, work)
-    else:
-        paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5],
-                   cp[6], False, out, work)
+        return spso_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                         cp[5], cp[6], cp[7], cp[8], cp[9], False, out, work, first, stop_below)
+    return paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                      cp[5], cp[6], False, out, work, first, stop_below)
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
