@@ -38,7 +38,7 @@ from uavbench.algorithms.base import (
     first_best,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import uniform, uniform_between
+from uavbench.algorithms.uniform import integers, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -126,7 +126,7 @@ def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
 
     draws = np.empty((n, k), dtype=np.int64)
     for j in range(k):  # the same draws, in the same order, as the reference
-        draws[:, j] = rng.integers(0, n - 1 - j, size=n)
+        draws[:, j] = integers(rng, n - 1 - j, n)
     return skip_taken(draws)
 
 
@@ -167,7 +167,7 @@ def binomial_mask(rng: np.random.Generator, n: int, dim: int,
     from uavbench.algorithms.de_kernel import mask_kernel  # numba loads on first use
 
     U = uniform(rng, (n, dim))
-    return mask_kernel(U, float(rate), rng.integers(0, dim, size=n))
+    return mask_kernel(U, float(rate), integers(rng, dim, n))
 
 
 def binomial_mask_reference(rng: np.random.Generator, n: int, dim: int,

@@ -30,7 +30,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import uniform, uniform_between
+from uavbench.algorithms.uniform import integers, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -87,7 +87,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     parents = select(params, state.fitness, state.worst, 2 * (nc // 2), rng)
     alpha = uniform_between(rng, -params.extra_range, 1.0 + params.extra_range, (nc // 2, dim))
     # mutation: nm parents drawn uniformly, ceil(mu D) genes each get sigma_j N(0, 1)
-    mutant_of = rng.integers(0, n, size=nm)
+    mutant_of = integers(rng, n, nm)
     keys, normals = mutation_draws(rng, nm, dim, math.ceil(params.mutation_rate * dim))
     return state, offspring(state.X, parents, alpha, mutant_of, keys, normals,
                             params.mutation_step, state.lower, state.upper)
@@ -148,7 +148,7 @@ def select(params: Params, fitness: np.ndarray, worst: float, count: int,
     """``count`` parent indices by the configured YPEA101 selection."""
     n = fitness.shape[0]
     if params.selection == "random":
-        return rng.integers(0, n, size=count)
+        return integers(rng, n, count)
     if params.selection == "tournament":  # best of m distinct, drawn uniformly (sorted pop.)
         keys = uniform(rng, (count, n))
         return np.argpartition(keys, params.tournament_size - 1, axis=1)[

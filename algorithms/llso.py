@@ -34,7 +34,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import uniform
+from uavbench.algorithms.uniform import integers, integers_below, uniform
 from uavbench.checks import check_bool, check_positive_int, check_range
 
 
@@ -116,10 +116,9 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     size = n // nl  # LS
     m = n - size
     high1, high2 = level_highs(n, nl)
-    q1 = rng.integers(0, size, size=m)
-    q2 = rng.integers(0, size - 1, size=m)
-    l1, l2 = rng.integers(0, high1), rng.integers(0, high2)
-    m1, m2 = rng.integers(0, size, size=m), rng.integers(0, size, size=m)
+    q1, q2 = integers(rng, size, m), integers(rng, size - 1, m)
+    l1, l2 = integers_below(rng, high1), integers_below(rng, high2)
+    m1, m2 = integers(rng, size, m), integers(rng, size, m)
     R = uniform(rng, (3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
     w = state.w if params.harmonised else 1.0
     return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,

@@ -46,7 +46,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask
-from uavbench.algorithms.uniform import uniform
+from uavbench.algorithms.uniform import integers, uniform
 from uavbench.checks import check_positive_int
 
 SCALE_SPREAD = 0.1     # SHADE: F_i = randc(M_F,r, 0.1), a Cauchy of scale 0.1
@@ -111,7 +111,7 @@ def linear_size(n_init: int, n_min: int, spent: float) -> int:
 
 def draw_slots(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
     """r_i uniform in {0..size-1}: the memory entry each individual samples from (SHADE)."""
-    return rng.integers(0, size, size=n)
+    return integers(rng, size, n)
 
 
 def sample_cr(rng: np.random.Generator, mean: np.ndarray, terminal: np.ndarray) -> np.ndarray:
@@ -169,7 +169,7 @@ def draw_donors(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np
 def donor_draws(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np.ndarray,
                                                                            np.ndarray]:
     """The donors' raw draws: uniform over the n - 1 and n + |A| - 2 candidates left."""
-    return rng.integers(0, n - 1, size=n), rng.integers(0, n + archive_size - 2, size=n)
+    return integers(rng, n - 1, n), integers(rng, n + archive_size - 2, n)
 
 
 def pbest_draws(rng: np.random.Generator, fitness: np.ndarray,
@@ -213,7 +213,7 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
     picks = rng.random(n)  # x_pbest: uniform among the pbest_count best (draw_pbest)
     draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
     # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
-    rand, jrand = uniform(rng, (n, X.shape[1])), rng.integers(0, X.shape[1], size=n)
+    rand, jrand = uniform(rng, (n, X.shape[1])), integers(rng, X.shape[1], n)
     return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
                                      pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand,
                                      state.lower, state.upper)

@@ -14,6 +14,12 @@ rotr64(hi(s) ^ lo(s), s >> 122) of the state after the step, and the double
 (x >> 11) * 2^-53. Any other bit generator, and small draws, go to ``rng.random``.
 The state is read and written where numpy keeps it (``_state_words``), not through the
 ``state`` dict, whose round trip cost about a quarter of a 15,000-draw call.
+
+``integers(rng, high, size)`` is ``rng.integers(0, high, size=size)`` the same way: numpy's
+32-bit path for high <= 2^32 - 1 (Lemire's multiply-and-reject on ``next32``, which halves
+64-bit outputs through numpy's own 32-bit cache, ``stream``), compiled. It costs 1.4 against
+numpy's 5.1 us for 500 draws, most of numpy's being its call; the optimizers draw a few such
+vectors every iteration.
 """
 
 from __future__ import annotations
@@ -128,6 +134,7 @@ def _fill_words(out, words):
 
 
 _WORDS: dict[int, tuple[np.random.PCG64, np.ndarray | None]] = {}
+_STREAMS: dict[int, tuple[np.random.PCG64, tuple[np.ndarray, np.ndarray] | None]] = {}
 
 
 def _state_words(bit_generator: np.random.PCG64) -> np.ndarray | None:
@@ -149,10 +156,131 @@ def _state_words(bit_generator: np.random.PCG64) -> np.ndarray | None:
             words = view
     except (AttributeError, TypeError, ValueError):
         words = None
-    if len(_WORDS) >= 4:
-        _WORDS.pop(next(iter(_WORDS)))
-    _WORDS[id(bit_generator)] = (bit_generator, words)
+    _remember(_WORDS, bit_generator, words)
     return words
+
+
+def _remember(cache: dict, bit_generator: np.random.PCG64, value: object) -> None:
+    if len(cache) >= 4:
+        cache.pop(next(iter(cache)))
+    cache[id(bit_generator)] = (bit_generator, value)
+
+
+def stream(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
+    """(words, buffer) of ``rng``'s PCG64 where numpy keeps them, for compiled draws
+    (``next32``, ``below``, ``_fill_words``); None for another bit generator or layout.
+
+    words: ``_state_words``. buffer: numpy's 32-bit cache after them, two uint32
+    (``has_uint32``, ``uinteger``; pcg64_state {pcg_state *; int has_uint32; uint32_t
+    uinteger}). The buffer's place is checked once per generator by writing a marked state
+    through the state dict, reading it here, and putting the state back."""
+    bit_generator = rng.bit_generator
+    if type(bit_generator) is not np.random.PCG64:
+        return None
+    known = _STREAMS.get(id(bit_generator))
+    if known is not None and known[0] is bit_generator:
+        return known[1]
+    words, found = _state_words(bit_generator), None
+    if words is not None:
+        try:
+            buffer = np.ctypeslib.as_array((ctypes.c_uint32 * 2).from_address(
+                bit_generator.ctypes.state_address + ctypes.sizeof(ctypes.c_void_p)))
+            state = bit_generator.state
+            bit_generator.state = {**state, "has_uint32": 1, "uinteger": 0x9E3779B9}
+            marked = int(buffer[0]) == 1 and int(buffer[1]) == 0x9E3779B9
+            bit_generator.state = state
+            if marked and int(buffer[0]) == state["has_uint32"] and \
+                    int(buffer[1]) == state["uinteger"]:
+                found = (words, buffer)
+        except (AttributeError, TypeError, ValueError):
+            found = None
+    _remember(_STREAMS, bit_generator, found)
+    return found
+
+
+_M32 = np.uint64(0xFFFFFFFF)
+_S32 = np.uint64(32)
+
+
+@njit(cache=True, inline="always")
+def next64(words):
+    """numpy's pcg64_next64 on the state words: s <- a s + c (mod 2^128), XSL-RR of the new s."""
+    hi, lo = _mul_add(words[1], words[0], _A_HI, _A_LO, words[3], words[2])
+    words[1], words[0] = hi, lo
+    return _xsl_rr(hi, lo)
+
+
+@njit(cache=True, inline="always")
+def next32(words, buffer):
+    """numpy's pcg64_next32: the kept upper half of the last 64-bit output if there is one,
+    else the lower half of a new output (its upper half kept for the next call)."""
+    if buffer[0] != 0:
+        buffer[0] = 0
+        return np.uint64(buffer[1])
+    v = next64(words)
+    buffer[0] = 1
+    buffer[1] = np.uint32(v >> _S32)
+    return v & _M32
+
+
+@njit(cache=True, inline="always")
+def below(words, buffer, high):
+    """``rng.integers(0, high)`` for 1 <= high <= 2^32 - 1, as numpy draws it
+    (``buffered_bounded_lemire_uint32``, Lemire 2019): m = u32 * high, rejected while its low
+    half is under 2^32 mod high; the value is m's upper half. high = 1 draws nothing."""
+    if high == 1:
+        return 0
+    excl = np.uint64(high)
+    m = next32(words, buffer) * excl
+    leftover = m & _M32
+    if leftover < excl:
+        threshold = (_M32 - (excl - np.uint64(1))) % excl  # (2^32 - 1 - rng) mod (rng + 1)
+        while leftover < threshold:
+            m = next32(words, buffer) * excl
+            leftover = m & _M32
+    return np.int64(m >> _S32)
+
+
+@njit(cache=True)
+def integers_kernel(out, high, words, buffer):
+    """out[i] = ``below(high)`` in turn: ``rng.integers(0, high, size=out.shape)``."""
+    for i in range(out.shape[0]):
+        out[i] = below(words, buffer, high)
+
+
+@njit(cache=True)
+def integers_below_kernel(out, highs, words, buffer):
+    """out[i] = ``below(highs[i])`` in turn: ``rng.integers(0, highs)``, one per high."""
+    for i in range(out.shape[0]):
+        out[i] = below(words, buffer, highs[i])
+
+
+LEMIRE_MAX = 0xFFFFFFFF  # highs up to 2^32 - 1 take numpy's 32-bit path, which below follows
+
+
+def integers(rng: np.random.Generator, high: int, size: int) -> np.ndarray:
+    """``rng.integers(0, high, size=size)``: the same int64 array and the same state after
+    it, drawn compiled (``below``) for PCG64 and 1 <= high <= 2^32 - 1; numpy itself
+    otherwise."""
+    found = stream(rng) if 1 <= high <= LEMIRE_MAX else None
+    if found is None:
+        return rng.integers(0, high, size=size)
+    out = np.empty(size, dtype=np.int64)
+    integers_kernel(out, high, *found)
+    return out
+
+
+def integers_below(rng: np.random.Generator, highs: np.ndarray) -> np.ndarray:
+    """``rng.integers(0, highs)`` for a 1-D integer array of highs: the same int64 array and
+    state, compiled as ``integers`` is when every high is in 1..2^32 - 1."""
+    highs = np.asarray(highs)
+    found = stream(rng) if highs.ndim == 1 and highs.dtype.kind in "iu" and highs.size and \
+        1 <= highs.min() and highs.max() <= LEMIRE_MAX else None
+    if found is None:
+        return rng.integers(0, highs)
+    out = np.empty(highs.shape[0], dtype=np.int64)
+    integers_below_kernel(out, highs.astype(np.int64, copy=False), *found)
+    return out
 
 
 def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarray:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavbench.algorithms.uniform import SMALL, uniform, words_between
+from uavbench.algorithms.uniform import (
+    SMALL,
+    integers,
+    integers_below,
+    stream,
+    uniform,
+    words_between,
+)
 
 
 @pytest.mark.parametrize("shape", [SMALL, SMALL + 1, SMALL + 2, SMALL + 3, (500, 30),
@@ -94,3 +101,52 @@ def test_words_between_refuses_two_streams_and_other_generators():
         words_between(one, two)
     with pytest.raises(ValueError, match="PCG64's"):
         words_between(np.random.MT19937(1).state, one)
+
+
+def _twins(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """Two generators in one state, with numpy's 32-bit cache full for odd seeds."""
+    one, two = np.random.default_rng(seed), np.random.default_rng(seed)
+    for rng in (one, two):
+        rng.integers(0, 9, size=seed % 2)
+    return one, two
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("high", [1, 2, 7, 30, 499, 2**31 + 12345, 2**32 - 1])
+@pytest.mark.parametrize("size", [0, 1, 5, 500])
+def test_integers_are_numpys_integers_with_the_same_state(seed, high, size):
+    ours, numpys = _twins(seed)
+    drawn = integers(ours, high, size)
+    assert drawn.dtype == np.int64
+    assert np.array_equal(drawn, numpys.integers(0, high, size=size))
+    assert ours.bit_generator.state == numpys.bit_generator.state  # the 32-bit cache too
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_integers_below_are_numpys_with_an_array_of_highs(seed):
+    ours, numpys = _twins(seed)
+    highs = np.random.default_rng(100 + seed).integers(1, 40, size=7 * seed + 1)
+    assert np.array_equal(integers_below(ours, highs), numpys.integers(0, highs))
+    assert ours.bit_generator.state == numpys.bit_generator.state
+
+
+def test_integers_outside_the_compiled_range_are_numpys_own():
+    ours, numpys = _twins(1)
+    assert np.array_equal(integers(ours, 2**40, 9), numpys.integers(0, 2**40, size=9))
+    assert ours.bit_generator.state == numpys.bit_generator.state
+    with pytest.raises(ValueError):
+        integers(ours, 0, 3)  # numpy's own error for high <= low
+    mt = np.random.Generator(np.random.MT19937(5))
+    assert stream(mt) is None
+    assert np.array_equal(integers(mt, 10, 4),
+                          np.random.Generator(np.random.MT19937(5)).integers(0, 10, size=4))
+
+
+def test_the_stream_buffer_is_numpys_32_bit_cache():
+    rng = np.random.default_rng(3)
+    words, buffer = stream(rng)
+    rng.integers(0, 5, size=1)  # one 32-bit draw: the upper half of a 64-bit output is kept
+    state = rng.bit_generator.state
+    assert (int(buffer[0]), int(buffer[1])) == (state["has_uint32"], state["uinteger"]) == \
+        (1, state["uinteger"])
+    assert ((int(words[1]) << 64) | int(words[0])) == state["state"]["state"]
