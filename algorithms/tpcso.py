@@ -33,7 +33,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import uniform
+from uavbench.algorithms.uniform import permutation, uniform
 from uavbench.checks import check_bool, check_choice, check_positive_int, check_range
 
 
@@ -111,7 +111,7 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     from uavbench.algorithms.swarm_kernel import pair_move  # numba loads on first use
 
     first, second = state.halves
-    perm0, perm1 = rng.permutation(first), rng.permutation(second)
+    perm0, perm1 = permutation(rng, first), permutation(rng, second)
     m = first.shape[0] // 2 + second.shape[0] // 2
     R = uniform(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
     w = state.w if params.harmonised else 1.0
@@ -176,7 +176,7 @@ def phase(params: Params, completed: int) -> int:
 
 def random_halves(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """A random even split into P1 and P2 (N // 2 and the rest), indices ascending."""
-    perm = rng.permutation(n)
+    perm = permutation(rng, n)
     return np.sort(perm[: n // 2]), np.sort(perm[n // 2:])
 
 

@@ -255,6 +255,31 @@ def integers_below_kernel(out, highs, words, buffer):
         out[i] = below(words, buffer, highs[i])
 
 
+@njit(cache=True, inline="always")
+def interval(words, buffer, top):
+    """numpy's random_interval(top) for 0 <= top <= 2^32 - 1: uniform in {0..top}, the next32
+    draws masked to the smallest 2^b - 1 >= top, rejected while above top (what
+    ``Generator.shuffle`` and ``permutation`` draw)."""
+    if top == 0:
+        return 0
+    mask = np.uint64(top)
+    for shift in (1, 2, 4, 8, 16):
+        mask |= mask >> np.uint64(shift)
+    value = next32(words, buffer) & mask
+    while value > np.uint64(top):
+        value = next32(words, buffer) & mask
+    return np.int64(value)
+
+
+@njit(cache=True)
+def shuffle_kernel(a, words, buffer):
+    """numpy's ``Generator.shuffle`` of a 1-D array: for i = n-1 .. 1, swap a[i] and
+    a[interval(i)]."""
+    for i in range(a.shape[0] - 1, 0, -1):
+        j = interval(words, buffer, i)
+        a[i], a[j] = a[j], a[i]
+
+
 LEMIRE_MAX = 0xFFFFFFFF  # highs up to 2^32 - 1 take numpy's 32-bit path, which below follows
 
 
@@ -268,6 +293,19 @@ def integers(rng: np.random.Generator, high: int, size: int) -> np.ndarray:
     out = np.empty(size, dtype=np.int64)
     integers_kernel(out, high, *found)
     return out
+
+
+def permutation(rng: np.random.Generator, x: int | np.ndarray) -> np.ndarray:
+    """``rng.permutation(x)`` for an int or a 1-D array: the same array and state, shuffled
+    compiled (``shuffle_kernel``) for PCG64 and fewer than 2^32 items; numpy itself
+    otherwise."""
+    a = np.arange(x) if isinstance(x, (int, np.integer)) else np.array(x, copy=True)
+    found = stream(rng) if a.ndim == 1 and a.shape[0] <= LEMIRE_MAX and \
+        a.dtype.kind in "iuf" else None
+    if found is None:
+        return rng.permutation(x)
+    shuffle_kernel(a, *found)
+    return a
 
 
 def integers_below(rng: np.random.Generator, highs: np.ndarray) -> np.ndarray:

@@ -9,6 +9,7 @@ from uavbench.algorithms.uniform import (
     SMALL,
     integers,
     integers_below,
+    permutation,
     stream,
     uniform,
     words_between,
@@ -150,3 +151,16 @@ def test_the_stream_buffer_is_numpys_32_bit_cache():
     assert (int(buffer[0]), int(buffer[1])) == (state["has_uint32"], state["uinteger"]) == \
         (1, state["uinteger"])
     assert ((int(words[1]) << 64) | int(words[0])) == state["state"]["state"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("x", [0, 1, 2, 250, np.arange(7, 40), np.array([5, 3, 9, 1]),
+                               np.arange(1000)[::3]])
+def test_permutation_is_numpys_permutation_with_the_same_state(seed, x):
+    ours, numpys = _twins(seed)
+    drawn = permutation(ours, x)
+    expected = numpys.permutation(x)
+    assert drawn.dtype == expected.dtype and np.array_equal(drawn, expected)
+    assert ours.bit_generator.state == numpys.bit_generator.state
+    if not np.isscalar(x):
+        assert drawn is not x  # a copy, as numpy's
