@@ -28,6 +28,7 @@ KERNEL_FILES = (
     "algorithms/de_kernel.py",
     "algorithms/fermat_weber_kernel.py",
     "algorithms/ga_kernel.py",
+    "algorithms/normal.py",
     "algorithms/numpy_float.py",
     "algorithms/pso_kernel.py",
     "algorithms/shade_kernel.py",

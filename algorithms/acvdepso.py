@@ -33,6 +33,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask, distinct_others, trial_vectors
+from uavbench.algorithms.normal import standard_cauchy
 from uavbench.algorithms.uniform import uniform
 from uavbench.checks import check_positive_int, check_range
 
@@ -92,7 +93,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         # adaptive Cauchy perturbation of g (docs/fidelity.md §H2):
         # g' = clip(g + lambda_t (X_U - X_L) o c)
         lam = params.cauchy_scale * max(0.0, 1.0 - t / params.iterations)
-        c = rng.standard_cauchy(state.best_x.shape[0])
+        c = standard_cauchy(rng, state.best_x.shape[0])
         return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
         R1, R2 = uniform(rng, (2, *state.X.shape))  # = two consecutive draws of X's shape

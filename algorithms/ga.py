@@ -30,6 +30,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
+from uavbench.algorithms.normal import standard_normal
 from uavbench.algorithms.uniform import integers, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
@@ -188,7 +189,7 @@ def gaussian_mutation(X: np.ndarray, genes: int, sigma: np.ndarray,
 def mutation_draws(rng: np.random.Generator, m: int, dim: int,
                    genes: int) -> tuple[np.ndarray, np.ndarray]:
     """The mutation's randoms, in this order: sort keys (m, D), then N(0, 1) steps (m, genes)."""
-    return uniform(rng, (m, dim)), rng.standard_normal((m, genes))
+    return uniform(rng, (m, dim)), standard_normal(rng, (m, genes))
 
 
 def mutate(X: np.ndarray, keys: np.ndarray, normals: np.ndarray,

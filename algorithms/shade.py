@@ -46,6 +46,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask
+from uavbench.algorithms.normal import normal, standard_cauchy
 from uavbench.algorithms.uniform import integers, uniform
 from uavbench.checks import check_positive_int
 
@@ -116,7 +117,7 @@ def draw_slots(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
 
 def sample_cr(rng: np.random.Generator, mean: np.ndarray, terminal: np.ndarray) -> np.ndarray:
     """``sample_cr_reference``, the clip and the terminal entries in one compiled pass."""
-    return shade_kernel.cross_rates(rng.normal(mean, CROSS_SPREAD), terminal)
+    return shade_kernel.cross_rates(normal(rng, mean, CROSS_SPREAD), terminal)
 
 
 def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
@@ -129,9 +130,9 @@ def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
 def sample_f(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
     """``sample_f_reference`` with each round of draws placed by one compiled pass
     (``shade_kernel.place_scales``): the same draws, of the same sizes, in the same order."""
-    F, redo = shade_kernel.scales(mean, rng.standard_cauchy(mean.shape), SCALE_SPREAD)
+    F, redo = shade_kernel.scales(mean, standard_cauchy(rng, mean.shape), SCALE_SPREAD)
     while redo.size:  # only the few non-positive draws, redrawn together
-        redo = shade_kernel.place_scales(F, mean, redo, rng.standard_cauchy(redo.size),
+        redo = shade_kernel.place_scales(F, mean, redo, standard_cauchy(rng, redo.size),
                                          SCALE_SPREAD)
     return F
 
