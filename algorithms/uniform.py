@@ -123,9 +123,56 @@ _A4_HI, _A4_LO = _CONSTANTS[1]
 _G4_HI, _G4_LO = _split(G4)
 
 
+LANES = 32  # chains of the long fills: s_{j+L} = a^L s_j + c (a^(L-1) + ... + 1)
+_AL_HI, _AL_LO = _split(pow(MULTIPLIER, LANES, 1 << 128))
+_GL_HI, _GL_LO = _split(sum(pow(MULTIPLIER, k, 1 << 128) for k in range(LANES)) & MASK)
+_M32_, _S32_ = np.uint64(0xFFFFFFFF), np.uint64(32)
+_AL0, _AL1 = _AL_LO & _M32_, _AL_LO >> _S32_
+
+
+@njit(cache=True)
+def _fill_lanes(out, words):
+    """``_fill`` for n >= LANES draws on the state words, in place, with LANES chains whose
+    steps the compiler turns into vector instructions: a 64 x 64 -> 128-bit product has no
+    vector instruction, so its upper half is formed from four 32-bit products, which do;
+    the low halves and the carry are exact integer operations too (x 1.2 faster than four
+    chains for 30,000 doubles)."""
+    n = out.shape[0]
+    hi, lo = np.empty(LANES, np.uint64), np.empty(LANES, np.uint64)
+    h, l = words[1], words[0]
+    for j in range(LANES):  # s_1 .. s_L one step at a time, as numpy does
+        h, l = _mul_add(h, l, _A_HI, _A_LO, words[3], words[2])
+        hi[j], lo[j] = h, l
+        out[j] = _double(h, l)
+    zero = np.uint64(0)
+    cl_hi, cl_lo = _mul_add(words[3], words[2], _GL_HI, _GL_LO, zero, zero)  # c G_L
+    blocks = n // LANES
+    for b in range(1, blocks):
+        base = b * LANES
+        for j in range(LANES):  # s <- a^L s + c G_L (mod 2^128) in every chain
+            s_hi, s_lo = hi[j], lo[j]
+            x0, x1 = s_lo & _M32_, s_lo >> _S32_
+            p00, p01, p10, p11 = x0 * _AL0, x0 * _AL1, x1 * _AL0, x1 * _AL1
+            middle = (p00 >> _S32_) + (p01 & _M32_) + (p10 & _M32_)
+            upper = p11 + (p01 >> _S32_) + (p10 >> _S32_) + (middle >> _S32_)  # of s_lo a_lo
+            new_lo = s_lo * _AL_LO + cl_lo
+            carry = np.uint64(1) if new_lo < cl_lo else zero
+            new_hi = upper + s_lo * _AL_HI + s_hi * _AL_LO + cl_hi + carry
+            hi[j], lo[j] = new_hi, new_lo
+            out[base + j] = _double(new_hi, new_lo)
+    h, l = hi[LANES - 1], lo[LANES - 1]  # s_{blocks L}, then the tail one step at a time
+    for j in range(blocks * LANES, n):
+        h, l = _mul_add(h, l, _A_HI, _A_LO, words[3], words[2])
+        out[j] = _double(h, l)
+    words[1], words[0] = h, l
+
+
 @njit(cache=True)
 def _fill_words(out, words):
     """``_fill`` on the generator's own state words (state lo, hi, inc lo, hi), in place."""
+    if out.shape[0] >= 2 * LANES:
+        _fill_lanes(out, words)
+        return
     zero = np.uint64(0)
     c4_hi, c4_lo = _mul_add(words[3], words[2], _G4_HI, _G4_LO, zero, zero)  # c4 = c G4
     hi, lo = _fill(out, words[1], words[0], _A_HI, _A_LO, words[3], words[2], _A4_HI, _A4_LO,
