@@ -211,7 +211,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
     print("3. every registered algorithm as the stores run it (compiled sweeps on) against the same"
           f" run asked and told;\n  best of {REPEATS} alternated runs each, after a 2-iteration"
           " warm-up run")
-    per_word = draw_time()
+    per_word, rows = draw_time(), []
     print(f"  {'algorithm':24s} {'wall s':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
           f"{'evals/s':>9s} {'in cost':>8s} {'draws':>6s} {'ceiling':>8s} {'discarded':>10s} "
           f"{'ask/tell':>9s} {'final cost':>11s}")
@@ -238,8 +238,11 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         alone = min(cost_alone(target, recorded.swarms, swept.evaluations)
                     for _ in range(REPEATS))
         same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
+        rows.append((algorithm.label, wall, told_wall, swept, told, alone, words, same))
+        per_word = min(per_word, draw_time())  # the VM's speed moves: its best moment
+    for label, wall, told_wall, swept, told, alone, words, same in rows:
         drawing = words * per_word
-        print(f"  {algorithm.label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
+        print(f"  {label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
               f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
               f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
@@ -250,13 +253,13 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
           " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
           "  wall time; the rest is the optimizer's own work. draws: the run's random numbers"
           f" (64-bit PCG64\n  outputs, counted from the generator's states) at {per_word * 1e9:.2f}"
-          " ns each, this process's\n  compiled uniform stream (algorithms/uniform.py), as a"
-          " share of the wall time; ceiling: the in cost\n  share if the optimizer did nothing"
-          " but draw them, cost / (cost + draws): numbers pinned to\n  numpy's stream cannot"
-          " go above it. discarded: rows moved"
-          " speculatively and thrown\n  away unseen (SPSO's and DE's exact asynchronous"
-          " updates speculate when asked and told). A run\n  that differs from ask/tell's is"
-          " flagged.\n")
+          " ns each, the best of this process's\n  compiled uniform stream"
+          " (algorithms/uniform.py; a normal or an integer costs more), as a share of\n"
+          "  the wall time; ceiling: the in cost share if the optimizer did nothing but draw"
+          " them,\n  cost / (cost + draws): numbers pinned to numpy's stream cannot go above it."
+          "\n  discarded: rows moved"
+          " speculatively and thrown away unseen (SPSO's and DE's exact asynchronous\n  updates"
+          " speculate when asked and told). A run that differs from ask/tell's is flagged.\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
