@@ -114,17 +114,13 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
-    n = state.X.shape[0]
     spent = shade.progress(state.evaluations, state.iteration, params.max_evaluations,
                            params.iterations)
     # parameters from a random memory entry each (SHADE), then jSO's stage clamps
-    slots = shade.draw_slots(rng, n, params.memory_size)
-    CR = shade.sample_cr(rng, state.memory_cr[slots], state.cr_terminal[slots])
-    F = shade.sample_f(rng, state.memory_f[slots])
-    F, CR = clamp_by_stage(F, CR, spent)
-    # current-to-pBest-w/1/bin with this generation's p
-    U = shade.trials(rng, state, F, weighted_scale(F, spent), CR, p_schedule(params, spent))
-    keys = rng.random(state.archive.shape[0] + n)  # the archive's random deletions in tell
+    F, CR = clamp_by_stage(*shade.sample_parameters(rng, state), spent)
+    # current-to-pBest-w/1/bin with this generation's p; the archive's deletion keys
+    U, keys = shade.generation(rng, state, F, weighted_scale(F, spent), CR,
+                               p_schedule(params, spent))
     return evolve(state, F=F, CR=CR, deletion_keys=keys), U
 
 

@@ -67,14 +67,10 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
-    n = state.X.shape[0]
     # parameters from a random memory entry each (SHADE)
-    slots = shade.draw_slots(rng, n, params.memory_size)
-    CR = shade.sample_cr(rng, state.memory_cr[slots], state.cr_terminal[slots])
-    F = shade.sample_f(rng, state.memory_f[slots])
-    # current-to-pbest/1/bin, F on both differences
-    U = shade.trials(rng, state, F, F, CR, params.p_best)
-    keys = rng.random(state.archive.shape[0] + n)  # the archive's random deletions in tell
+    F, CR = shade.sample_parameters(rng, state)
+    # current-to-pbest/1/bin, F on both differences; the archive's deletion keys
+    U, keys = shade.generation(rng, state, F, F, CR, params.p_best)
     return evolve(state, F=F, CR=CR, deletion_keys=keys), U
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavbench.algorithms.uniform import next64, stream
+from uavbench.algorithms.uniform import next64, next_double, stream
 from uavbench.jit import njit
 
 try:  # numpy's ziggurat tables, as numba ships them for its Generator support
@@ -40,12 +40,6 @@ _LAYER, _MAGNITUDE = np.uint64(0xFF), np.uint64(0x000FFFFFFFFFFFFF)
 
 
 @njit(cache=True, inline="always")
-def _next_double(words):
-    """numpy's next_double: (x >> 11) 2^-53 of the next 64-bit output."""
-    return np.float64(np.int64(next64(words) >> np.uint64(11))) * (1.0 / 9007199254740992.0)
-
-
-@njit(cache=True, inline="always")
 def ziggurat(words):
     """One standard normal, numpy's ziggurat (``random_standard_normal``) step for step."""
     while True:
@@ -60,12 +54,12 @@ def ziggurat(words):
             return x
         if layer == 0:  # the tail beyond r_0: Marsaglia's exponential pair (1 - U, no log 0)
             while True:
-                xx = -_INV_R * np.log1p(-_next_double(words))
-                yy = -np.log1p(-_next_double(words))
+                xx = -_INV_R * np.log1p(-next_double(words))
+                yy = -np.log1p(-next_double(words))
                 if yy + yy > xx * xx:
                     tail = _R + xx
                     return -tail if (magnitude >> np.uint64(8)) & np.uint64(1) else tail
-        elif (_FI[layer - 1] - _FI[layer]) * _next_double(words) + _FI[layer] < \
+        elif (_FI[layer - 1] - _FI[layer]) * next_double(words) + _FI[layer] < \
                 np.exp(-0.5 * x * x):  # under the density in the layer's wedge
             return x
 
@@ -84,12 +78,18 @@ def standard_normal_kernel(out, words):
         out[i] = ziggurat(words)
 
 
+@njit(cache=True, inline="always")
+def cauchy(words):
+    """One standard Cauchy variate z_1 / z_2, the numerator drawn first (numpy's order)."""
+    top = ziggurat(words)
+    return top / ziggurat(words)
+
+
 @njit(cache=True)
 def cauchy_kernel(out, words):
-    """out[i] = z_1 / z_2, the numerator drawn first: ``rng.standard_cauchy``."""
+    """out[i] = ``cauchy`` in turn: ``rng.standard_cauchy(out.shape)`` of a flat array."""
     for i in range(out.shape[0]):
-        top = ziggurat(words)
-        out[i] = top / ziggurat(words)
+        out[i] = cauchy(words)
 
 
 _CHECKED: list[bool] = []

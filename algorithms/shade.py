@@ -46,8 +46,8 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask
-from uavbench.algorithms.normal import normal, standard_cauchy
-from uavbench.algorithms.uniform import integers, uniform
+from uavbench.algorithms.normal import compiled, normal, standard_cauchy
+from uavbench.algorithms.uniform import integers, stream, uniform
 from uavbench.checks import check_positive_int
 
 SCALE_SPREAD = 0.1     # SHADE: F_i = randc(M_F,r, 0.1), a Cauchy of scale 0.1
@@ -147,6 +147,30 @@ def sample_f_reference(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray
     return np.minimum(F, 1.0)
 
 
+def sample_parameters(rng: np.random.Generator, state: State) -> tuple[np.ndarray, np.ndarray]:
+    """``sample_parameters_reference`` in one compiled pass (``shade_kernel.sample_kernel``),
+    its draws made there on the generator's own words: the same numbers and state; numpy's
+    draws (``draw_slots``, ``sample_cr``, ``sample_f``) where that cannot be done."""
+    found = stream(rng) if compiled() else None
+    if found is None:
+        return _sampled(rng, state, sample_cr, sample_f)
+    return shade_kernel.sample_kernel(*found, state.memory_f, state.memory_cr,
+                                      state.cr_terminal, state.X.shape[0], SCALE_SPREAD,
+                                      CROSS_SPREAD)
+
+
+def sample_parameters_reference(rng: np.random.Generator,
+                                state: State) -> tuple[np.ndarray, np.ndarray]:
+    """SHADE: a random memory entry r_i per individual, then CR_i and F_i from it: (F, CR)."""
+    return _sampled(rng, state, sample_cr_reference, sample_f_reference)
+
+
+def _sampled(rng, state, cross, scale) -> tuple[np.ndarray, np.ndarray]:
+    slots = draw_slots(rng, state.X.shape[0], state.memory_f.shape[0])
+    CR = cross(rng, state.memory_cr[slots], state.cr_terminal[slots])
+    return scale(rng, state.memory_f[slots]), CR
+
+
 # ---- mutation, repair, crossover (current-to-pbest/1/bin) -------------------------------------
 
 
@@ -218,6 +242,28 @@ def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray
     return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
                                      pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand,
                                      state.lower, state.upper)
+
+
+def generation(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
+               CR: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
+    """(``trials``, the archive's deletion keys U[0,1) (|A| + N,)) in one compiled pass
+    (``shade_kernel.drawn_generation``), its draws made there on the generator's own words;
+    numpy's draws where that cannot be done. ``tell`` draws nothing: it reads the keys."""
+    found = stream(rng)
+    n = state.X.shape[0]
+    if found is None:
+        return trials(rng, state, F, Fw, CR, p), rng.random(state.archive.shape[0] + n)
+    return shade_kernel.drawn_generation(*found, state.X, state.archive,
+                                         stable_order(state.fitness), pbest_count(n, p), F, Fw,
+                                         CR, state.lower, state.upper)
+
+
+def generation_reference(rng: np.random.Generator, state: State, F: np.ndarray,
+                         Fw: np.ndarray, CR: np.ndarray,
+                         p: float) -> tuple[np.ndarray, np.ndarray]:
+    """``trials_reference``, then the keys."""
+    return trials_reference(rng, state, F, Fw, CR, p), rng.random(state.archive.shape[0] +
+                                                                  state.X.shape[0])
 
 
 def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,

@@ -14,7 +14,9 @@ import math
 
 import numpy as np
 
+from uavbench.algorithms.normal import cauchy, ziggurat
 from uavbench.algorithms.numpy_float import vector_sum
+from uavbench.algorithms.uniform import _fill_words, below, next_double
 from uavbench.jit import njit
 
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
@@ -56,7 +58,60 @@ def scales(mean, draws, spread):
     return F, place_scales(F, mean, np.arange(mean.shape[0]), draws, spread)
 
 
+@njit(cache=True)
+def sample_kernel(words, buffer, memory_f, memory_cr, terminal, n, f_spread, cr_spread):
+    """``shade.sample_parameters_reference`` with its draws made here, in numpy's order, on
+    the generator's words (``uniform.stream``): r_i (integers), CR_i (normal about M_CR,r),
+    F_i (Cauchy about M_F,r, the non-positive ones redrawn together, in row order): (F, CR)."""
+    slots = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        slots[i] = below(words, buffer, memory_f.shape[0])
+    draws, term, mean = np.empty(n), np.empty(n, dtype=np.bool_), np.empty(n)
+    for i in range(n):  # rng.normal(M_CR[r], spread): loc + spread z, one z per row
+        draws[i] = memory_cr[slots[i]] + cr_spread * ziggurat(words)
+        term[i], mean[i] = terminal[slots[i]], memory_f[slots[i]]
+    CR = cross_rates(draws, term)
+    F, redo = scales(mean, _cauchy_draws(words, n), f_spread)
+    while redo.shape[0]:
+        redo = place_scales(F, mean, redo, _cauchy_draws(words, redo.shape[0]), f_spread)
+    return F, CR
+
+
+@njit(cache=True)
+def _cauchy_draws(words, n):
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = cauchy(words)
+    return out
+
+
 # ---- ask: current-to-pbest/1 with the archive, midpoint repair, binomial crossover -----------
+
+
+@njit(cache=True)
+def drawn_generation(words, buffer, X, archive, order, count, F, Fw, CR, lower, upper):
+    """``shade.trials`` and the archive's deletion keys with their draws made here, in
+    numpy's order, on the generator's words: the pbest picks U[0,1) (N,), the donors' raw
+    draws (N,) twice, the crossover's U[0,1) (N, D) and j_rand (N,), then the keys
+    U[0,1) (|A| + N,). Returns (U, keys)."""
+    n, dim = X.shape
+    picks = np.empty(n)
+    for i in range(n):
+        picks[i] = next_double(words)
+    draw1, draw2, jrand = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    for i in range(n):
+        draw1[i] = below(words, buffer, n - 1)
+    for i in range(n):
+        draw2[i] = below(words, buffer, n + archive.shape[0] - 2)
+    rand = np.empty((n, dim))
+    _fill_words(rand.reshape(-1), words)
+    for i in range(n):
+        jrand[i] = below(words, buffer, dim)
+    U = trial_kernel(X, archive, order, picks, count, draw1, draw2, F, Fw, CR, rand, jrand,
+                     lower, upper)
+    keys = np.empty(archive.shape[0] + n)
+    _fill_words(keys, words)
+    return U, keys
 
 
 @njit(cache=True)

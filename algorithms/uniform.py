@@ -258,6 +258,12 @@ def next64(words):
 
 
 @njit(cache=True, inline="always")
+def next_double(words):
+    """numpy's next_double: (x >> 11) 2^-53 of the next 64-bit output (``rng.random()``)."""
+    return np.float64(np.int64(next64(words) >> np.uint64(11))) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, inline="always")
 def next32(words, buffer):
     """numpy's pcg64_next32: the kept upper half of the last 64-bit output if there is one,
     else the lower half of a new output (its upper half kept for the next call)."""

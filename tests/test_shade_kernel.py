@@ -76,6 +76,41 @@ def test_compiled_sampling_equals_the_reference(seed):
         assert a.random() == b.random()  # the same draws consumed
 
 
+@pytest.mark.parametrize("seed", range(24))
+def test_sampling_with_its_draws_compiled_equals_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    n, size = int(rng.integers(4, 600)), int(rng.integers(1, 8))
+    state = _state(rng, n, 3, 0, memory_size=max(size, 2))
+    # means near 0 force many redraws of F; CR means outside [0, 1] are clipped
+    state = replace(state, memory_f=state.memory_f * [1.0, 0.05, 0.0, 3.0][seed % 4],
+                    memory_cr=state.memory_cr * 1.6 - 0.3)
+    fast, slow = np.random.default_rng(seed + 7), np.random.default_rng(seed + 7)
+    for g in (fast, slow):
+        g.integers(0, 9, size=seed % 2)  # numpy's 32-bit cache full for odd seeds
+    F, CR = shade.sample_parameters(fast, state)
+    F_ref, CR_ref = shade.sample_parameters_reference(slow, state)
+    assert same_bits(F, F_ref) and same_bits(CR, CR_ref)
+    assert fast.bit_generator.state == slow.bit_generator.state  # the same draws consumed
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_the_generation_with_its_draws_compiled_equals_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(4, 80)), int(rng.integers(1, 12))
+    state = _state(rng, n, dim, int(rng.integers(0, 3 * n)), ties=seed % 3 == 0,
+                   infinite=[0.0, 0.3, 1.0][seed % 3])
+    F = rng.random(n) * (1.0 if seed % 2 else 3.0)
+    CR = np.where(rng.random(n) < 0.2, 0.0, rng.random(n))
+    p = float(rng.random() * 0.5)
+    fast, slow = np.random.default_rng(seed + 100), np.random.default_rng(seed + 100)
+    for g in (fast, slow):
+        g.integers(0, 9, size=seed % 2)
+    U, keys = shade.generation(fast, state, F, 0.8 * F, CR, p)
+    U_ref, keys_ref = shade.generation_reference(slow, state, F, 0.8 * F, CR, p)
+    assert same_bits(U, U_ref) and same_bits(keys, keys_ref)
+    assert fast.bit_generator.state == slow.bit_generator.state
+
+
 def test_compiled_cross_rates_clip_as_numpy():
     from uavbench.algorithms.shade_kernel import cross_rates
 
@@ -163,6 +198,8 @@ def _run(algorithm, params, problem, budget, seed, reference, monkeypatch):
             m.setattr(shade, "tell_generation", shade.tell_generation_reference)
             m.setattr(shade, "sample_cr", shade.sample_cr_reference)
             m.setattr(shade, "sample_f", shade.sample_f_reference)
+            m.setattr(shade, "sample_parameters", shade.sample_parameters_reference)
+            m.setattr(shade, "generation", shade.generation_reference)
         return run(algorithm, params, problem, budget, np.random.default_rng(seed))
 
 
