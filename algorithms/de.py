@@ -38,7 +38,7 @@ from uavbench.algorithms.base import (
     first_best,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import integers, uniform, uniform_between
+from uavbench.algorithms.uniform import integers, stream, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -147,6 +147,21 @@ def distinct_others_reference(rng: np.random.Generator, n: int, k: int) -> np.nd
 
 def draw_generation(params: Params, n: int, dim: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``draw_generation_numpy`` in one compiled pass (``de_kernel.drawn_generation``), its
+    draws made there on the generator's own words: the same arrays and state (tested);
+    numpy's draws where that cannot be done."""
+    found = stream(rng) if n >= 4 and np.ndim(params.crossover_rate) == 0 and \
+        np.isfinite(params.scale_max - params.scale_min) else None
+    if found is None:
+        return draw_generation_numpy(params, n, dim, rng)
+    from uavbench.algorithms.de_kernel import drawn_generation  # numba loads on first use
+
+    return drawn_generation(*found, n, dim, float(params.scale_min), float(params.scale_max),
+                            float(params.crossover_rate))
+
+
+def draw_generation_numpy(params: Params, n: int, dim: int,
+                          rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One generation's randoms, in this order: donors, beta, crossover mask (with j_rand)."""
     # donors a, b, c distinct and != i (DE/rand/1)
     donors = distinct_others(rng, n, 3)

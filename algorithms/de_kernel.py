@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.algorithms.uniform import _fill_words, below
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
@@ -109,6 +110,29 @@ def mask_kernel(U, rate, j_rand):
             cross[i, d] = U[i, d] <= rate
         cross[i, j_rand[i]] = True
     return cross
+
+
+@njit(cache=True)
+def drawn_generation(words, buffer, n, dim, scale_min, scale_max, rate):
+    """``de.draw_generation_numpy`` with its draws made here, in numpy's order, on the
+    generator's words (``uniform.stream``): the donors' three columns of integers, beta
+    = low + (high - low) U (N, D), the crossover's U (N, D) and j_rand (N,): (donors, beta,
+    cross)."""
+    draws = np.empty((n, 3), dtype=np.int64)
+    for j in range(3):  # column j: n draws from the n - 1 - j candidates left
+        for i in range(n):
+            draws[i, j] = below(words, buffer, n - 1 - j)
+    scale = np.empty((n, dim))
+    _fill_words(scale.reshape(-1), words)
+    width = scale_max - scale_min
+    for i in range(n):
+        for d in range(dim):
+            scale[i, d] = scale_min + width * scale[i, d]
+    U, j_rand = np.empty((n, dim)), np.empty(n, dtype=np.int64)
+    _fill_words(U.reshape(-1), words)
+    for i in range(n):
+        j_rand[i] = below(words, buffer, dim)
+    return skip_taken(draws), scale, mask_kernel(U, rate, j_rand)
 
 
 @njit(cache=True)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -194,3 +196,18 @@ def test_generational_de_and_other_kernels_decline_the_sweep():
     assert algorithm.sweep(generational, state, np.random.default_rng(0),
                            problem.row_kernel()) is None
     assert algorithm.sweep(params, state, np.random.default_rng(0), ("another", ())) is None
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_generations_draws_made_compiled_are_numpys(seed):
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(4, 300)), int(rng.integers(1, 40))
+    params = replace(de.Params(), crossover_rate=float(rng.random()),
+                     scale_min=float(rng.random()), scale_max=1.0 + float(rng.random()))
+    fast, slow = np.random.default_rng(seed), np.random.default_rng(seed)
+    for g in (fast, slow):
+        g.integers(0, 9, size=seed % 2)  # numpy's 32-bit cache full for odd seeds
+    for a, b in zip(de.draw_generation(params, n, dim, fast),
+                    de.draw_generation_numpy(params, n, dim, slow), strict=True):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    assert fast.bit_generator.state == slow.bit_generator.state
