@@ -34,7 +34,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import integers, integers_below, uniform
+from uavbench.algorithms.uniform import integers, integers_below, stream, uniform
 from uavbench.checks import check_bool, check_positive_int, check_range
 
 
@@ -110,17 +110,21 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     ``swarm_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
     """
-    from uavbench.algorithms.swarm_kernel import level_move  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import drawn_level_move, level_move  # numba: first use
 
     n, dim = state.X.shape
     size = n // nl  # LS
     m = n - size
     high1, high2 = level_highs(n, nl)
+    w = state.w if params.harmonised else 1.0
+    found = stream(rng) if size >= 2 else None
+    if found is not None:  # the draws below, made in the compiled pass on the same words
+        return drawn_level_move(*found, state.X, state.V, order, size, nl, high1, high2,
+                                float(w), float(params.phi), state.lower, state.upper)
     q1, q2 = integers(rng, size, m), integers(rng, size - 1, m)
     l1, l2 = integers_below(rng, high1), integers_below(rng, high2)
     m1, m2 = integers(rng, size, m), integers(rng, size, m)
     R = uniform(rng, (3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
-    w = state.w if params.harmonised else 1.0
     return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,
                       float(w), float(params.phi), state.lower, state.upper)
 

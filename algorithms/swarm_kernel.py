@@ -28,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
+from uavbench.algorithms.uniform import _fill_words, below
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
 
@@ -78,6 +79,32 @@ def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, 
         members[j] = i
         learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vnext, Xn)
     return members, Vnext, Xn
+
+
+@njit(cache=True)
+def drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2, w, phi, lower, upper):
+    """``level_move`` with ``llso.learn``'s draws made here, in its order, on the
+    generator's words (``uniform.stream``): q1, q2, l1, l2, m1, m2, then r1, r2, r3."""
+    n, dim = X.shape
+    m = n - size
+    q1, q2, l1, l2 = (np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64),
+                      np.empty(m, np.int64))
+    m1, m2 = np.empty(m, np.int64), np.empty(m, np.int64)
+    for j in range(m):
+        q1[j] = below(words, buffer, size)
+    for j in range(m):
+        q2[j] = below(words, buffer, size - 1)
+    for j in range(m):
+        l1[j] = below(words, buffer, high1[j])
+    for j in range(m):
+        l2[j] = below(words, buffer, high2[j])
+    for j in range(m):
+        m1[j] = below(words, buffer, size)
+    for j in range(m):
+        m2[j] = below(words, buffer, size)
+    R = np.empty((3, m, dim))
+    _fill_words(R.reshape(-1), words)
+    return level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper)
 
 
 @njit(cache=True)

@@ -99,3 +99,18 @@ def test_choose_level_equals_the_numpy_roulette(seed: int) -> None:
         assert llso.choose_level(records, pressure, fast) == \
             llso.roulette(llso.level_probabilities(records, pressure), slow)
         assert fast.bit_generator.state == slow.bit_generator.state
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_learn_with_another_bit_generator_draws_through_numpy(seed: int) -> None:
+    # not PCG64: no words to draw from in the compiled pass; numpy draws, the same numbers
+    rng = np.random.default_rng(seed)
+    n, dim, nl = 40, 5, 4
+    params = llso.Params(population_size=n, level_pool=(nl,))
+    state = _swarm(rng, n, dim, ties=False, infs=False)
+    order = stable_order(state.fitness)
+    fast, slow = (np.random.Generator(np.random.MT19937(seed)) for _ in range(2))
+    for a, b in zip(llso.learn(params, state, order, nl, fast),
+                    llso.learn_reference(params, state, order, nl, slow), strict=True):
+        assert same_bits(a, b)
+    assert same_bits(fast.random(8), slow.random(8))  # the same draws consumed
