@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
-from uavbench.algorithms.uniform import _fill_words, below
+from uavbench.algorithms.uniform import _fill_words, below, shuffle_kernel
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
 
@@ -137,6 +137,19 @@ def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
     start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vnext, Xn)
     _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vnext, Xn)
     return losers, Vnext, Xn
+
+
+@njit(cache=True)
+def drawn_pair_move(words, buffer, X, V, fitness, first, second, A, w, phi, lower, upper):
+    """``pair_move`` with ``tpcso.learn``'s draws made here, in its order, on the generator's
+    words (``uniform.stream``): each half's permutation (numpy's shuffle of a copy), then
+    r1, r2, r3."""
+    perm0, perm1 = first.copy(), second.copy()
+    shuffle_kernel(perm0, words, buffer)
+    shuffle_kernel(perm1, words, buffer)
+    R = np.empty((3, perm0.shape[0] // 2 + perm1.shape[0] // 2, X.shape[1]))
+    _fill_words(R.reshape(-1), words)
+    return pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper)
 
 
 @njit(cache=True)

@@ -33,7 +33,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import permutation, uniform
+from uavbench.algorithms.uniform import permutation, stream, uniform
 from uavbench.checks import check_bool, check_choice, check_positive_int, check_range
 
 
@@ -108,13 +108,18 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     ``swarm_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
     bit for bit); each half's permutation is the one ``compete`` draws.
     """
-    from uavbench.algorithms.swarm_kernel import pair_move  # numba loads on first use
+    from uavbench.algorithms.swarm_kernel import drawn_pair_move, pair_move  # numba: first use
 
     first, second = state.halves
+    w = state.w if params.harmonised else 1.0
+    found = stream(rng) if first.dtype == second.dtype == np.int64 else None
+    if found is not None:  # the draws below, made in the compiled pass on the same words
+        return drawn_pair_move(*found, state.X, state.V, state.fitness, first, second,
+                               attractors, float(w), float(params.phi), state.lower,
+                               state.upper)
     perm0, perm1 = permutation(rng, first), permutation(rng, second)
     m = first.shape[0] // 2 + second.shape[0] // 2
     R = uniform(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
-    w = state.w if params.harmonised else 1.0
     return pair_move(state.X, state.V, state.fitness, perm0, perm1, attractors, R, float(w),
                      float(params.phi), state.lower, state.upper)
 

@@ -81,3 +81,17 @@ def test_phase_attractors_equal_the_numpy_reference(seed: int, exemplar: str) ->
     for current in (1, 2, 3):
         assert same_bits(tpcso.phase_attractors(params, state, current),
                      tpcso.phase_attractors_reference(params, state, current))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_learn_with_another_bit_generator_draws_through_numpy(seed: int) -> None:
+    # not PCG64: no words to draw from in the compiled pass; numpy draws, the same numbers
+    rng = np.random.default_rng(seed)
+    params = tpcso.Params(population_size=31)
+    state = _swarm(rng, 31, 4, ties=True, infs=False)
+    attractors = tpcso.phase_attractors(params, state, 1)
+    fast, slow = (np.random.Generator(np.random.MT19937(seed)) for _ in range(2))
+    for a, b in zip(tpcso.learn(params, state, attractors, fast),
+                    tpcso.learn_reference(params, state, attractors, slow), strict=True):
+        assert same_bits(a, b)
+    assert same_bits(fast.random(8), slow.random(8))  # the same draws consumed
