@@ -132,19 +132,20 @@ def normal(rng: np.random.Generator, loc: np.ndarray, scale: float) -> np.ndarra
 
 def standard_normal(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarray:
     """``rng.standard_normal(shape)``: the same float64 array and state after it."""
-    found = stream(rng) if compiled() else None
-    if found is None:
-        return rng.standard_normal(shape)
-    out = np.empty(shape)
-    standard_normal_kernel(out.reshape(-1), found[0])
-    return out
+    return _filled(rng, shape, standard_normal_kernel, rng.standard_normal)
 
 
 def standard_cauchy(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarray:
     """``rng.standard_cauchy(shape)``: the same float64 array and state after it."""
+    return _filled(rng, shape, cauchy_kernel, rng.standard_cauchy)
+
+
+def _filled(rng: np.random.Generator, shape: int | tuple[int, ...], kernel,
+            numpys) -> np.ndarray:
+    """An array of ``shape`` filled in order by ``kernel`` on rng's words, or numpy's call."""
     found = stream(rng) if compiled() else None
     if found is None:
-        return rng.standard_cauchy(shape)
+        return numpys(shape)
     out = np.empty(shape)
-    cauchy_kernel(out.reshape(-1), found[0])
+    kernel(out.reshape(-1), found[0])
     return out

@@ -150,7 +150,7 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
               _tan_below(climb_max), full, out, scratch(x.shape[1]))
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
               drone_size, danger_dist, turning_max, climb_max, tan_turn, tan_climb, full, out,
               work, first=0, stop_below=-INF):
@@ -235,7 +235,7 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
                drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[1]))
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
                drone_radius, beta_turn, beta_climb, full, out, work, first=0, stop_below=-INF):
     """``paper_kernel`` with the caller's work arrays (``scratch``): nothing is allocated.
@@ -320,7 +320,7 @@ def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np
     return out
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def spherical_paths_kernel(X: np.ndarray, start: np.ndarray, end: np.ndarray, ncols: float,
                            nrows: float, zlo: float, zhi: float, azimuth_from_y: bool,
                            x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
@@ -361,7 +361,7 @@ def spherical_paths(encoding, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return x, y, z
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def cartesian_paths(X: np.ndarray, start: np.ndarray, end: np.ndarray, x: np.ndarray,
                     y: np.ndarray, z: np.ndarray) -> None:
     """The Cartesian decoding of the rows of X into x, y, z (N, K+2): start, the K waypoints
@@ -374,23 +374,32 @@ def cartesian_paths(X: np.ndarray, start: np.ndarray, end: np.ndarray, x: np.nda
         x[i, k + 1], y[i, k + 1], z[i, k + 1] = end[0], end[1], end[2]
 
 
-# ---- one row at a time: the cost a compiled optimizer loop may call (``row_kernel``) ---------
+# ---- rows priced inside compiled loops: what an optimizer's sweep calls (``row_kernel``) ----
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def decode_and_price(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
                      out: np.ndarray, work: tuple, spherical: bool, start: np.ndarray,
                      end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
                      azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
                      zmin: float, zmax: float, cp: np.ndarray) -> None:
     """The rows X (m, D) decoded into x, y, z (m, K+2), and their cost and terms in out
-    (m, 5) by the variant's kernel (``full=False``): the step ``cost_row`` and
-    ``price_rows`` share."""
+    (m, 5) by the variant's kernel (``full=False``), with ``work`` (``scratch(K + 2)``):
+    nothing is allocated. The same steps as ``TerrainProblem.evaluate`` (each row priced
+    alone); ``cp`` holds the variant's four weights and then its other parameters, in the
+    kernels' argument order (spso: then the two no-arctangent thresholds, computed once by
+    ``row_kernel``).
+
+    It and the row functions it calls are inlined (``inline="always"``) into the compiled
+    loops that call them (``price_rows``, the optimizers' sweeps): a call per row with some
+    twenty arguments cost as much as a third of the row (SPSO's loop on s1: 142 -> 99 ms a
+    run, same numbers); inlining changes no float operation. A caller passes the arguments
+    by name (an inlined function takes no ``*args``)."""
     decode_rows(X, x, y, z, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y)
     price_until(x, y, z, out, work, 0, -INF, variant, H, threats, zmin, zmax, cp)
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def decode_rows(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, spherical: bool,
                 start: np.ndarray, end: np.ndarray, ncols: float, nrows: float, zlo: float,
                 zhi: float, azimuth_from_y: bool) -> None:
@@ -401,7 +410,7 @@ def decode_rows(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, sphe
         cartesian_paths(X, start, end, x, y, z)
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def price_until(x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray, work: tuple,
                 first: int, stop_below: float, variant: int, H: np.ndarray,
                 threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> int:
@@ -418,42 +427,17 @@ def price_until(x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray, wo
                       cp[5], cp[6], False, out, work, first, stop_below)
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
-def cost_row(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray,
-             work: tuple, spherical: bool, start: np.ndarray, end: np.ndarray, ncols: float,
-             nrows: float, zlo: float, zhi: float, azimuth_from_y: bool, variant: int,
-             H: np.ndarray, threats: np.ndarray, zmin: float, zmax: float,
-             cp: np.ndarray) -> float:
-    """``evaluate`` of the one row X (1, D), with x, y, z (1, K+2), out (1, 5) and ``work``
-    (``scratch(K + 2)``) as scratch: nothing is allocated per row.
-
-    The same steps as ``TerrainProblem.evaluate`` on a swarm (each row is priced alone there
-    too): the decoding, then the variant's kernel with ``full=False``; ``cp`` holds the
-    variant's four weights and then its other parameters, in the kernels' argument order
-    (spso: then the two no-arctangent thresholds, computed once by ``row_kernel``).
-
-    It and the row functions it calls are inlined (``inline="always"``) into the compiled
-    loop that calls it: a call per row with some twenty arguments cost as much as a third
-    of the row (SPSO's loop on s1: 142 -> 99 ms a run, same numbers); inlining changes no
-    float operation. A caller passes the arguments by name (an inlined function takes no
-    ``*args``).
-    """
-    decode_and_price(X, x, y, z, out, work, spherical, start, end, ncols, nrows, zlo, zhi,
-                     azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-    return out[0, 0]
-
-
 BLOCK = 32  # rows decoded and priced together: the block's path arrays stay in cache
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def price_rows(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
                out: np.ndarray, work: tuple, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
                azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
                zmin: float, zmax: float, cp: np.ndarray) -> None:
     """costs[i] = the cost of row X[i] for a block of m <= BLOCK rows, with x, y, z (m, K+2)
-    and out (m, 5) as scratch: ``cost_row``'s steps on m rows at once (each row is priced
+    and out (m, 5) as scratch: ``decode_and_price``, then the costs (each row is priced
     alone, so a row's cost does not depend on the block it is in)."""
     decode_and_price(X, x, y, z, out, work, spherical, start, end, ncols, nrows, zlo, zhi,
                      azimuth_from_y, variant, H, threats, zmin, zmax, cp)
@@ -461,7 +445,7 @@ def price_rows(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray, z
         costs[i] = out[i, 0]
 
 
-@njit(cache=True, inline="always")  # inlined into compiled callers: see cost_row
+@njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def block_scratch(dim: int) -> tuple:
     """The path arrays x, y, z (BLOCK, K+2), out (BLOCK, 5) and ``scratch(K + 2)`` of
     ``price_rows`` for candidates of ``dim`` = 3K coordinates."""
@@ -478,10 +462,11 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
     """``TerrainProblem.evaluate`` of the swarm X (N, D) in one call: costs[n] for every row.
 
     The decoding and the variant's kernel (``full=False``) as ``fused_terms`` runs them, with
-    the same arguments as ``cost_row``; False (nothing priced) if X holds NaN or inf. Rows
-    go through in blocks of ``BLOCK`` with one set of path arrays (``price_rows``): every row
-    is priced alone, so the numbers do not depend on the block, and the work arrays stay the
-    same small size whatever N is (a swarm of 5,000 is priced as fast per path as one of 500).
+    ``price_rows``' arguments after its scratch arrays; False (nothing priced) if X holds
+    NaN or inf. Rows go through in blocks of ``BLOCK`` with one set of path arrays
+    (``price_rows``): every row is priced alone, so the numbers do not depend on the block,
+    and the work arrays stay the same small size whatever N is (a swarm of 5,000 is priced
+    as fast per path as one of 500).
     """
     n, dim = X.shape
     for i in range(n):  # the problem refuses non-finite candidates
@@ -532,7 +517,7 @@ def _compact(H: np.ndarray) -> np.ndarray:
 
 
 def row_kernel(problem) -> tuple:
-    """The arguments of ``cost_row`` after its scratch arrays, for a ``TerrainProblem``."""
+    """The arguments of ``price_rows`` after its scratch arrays, for a ``TerrainProblem``."""
     encoding, p = problem.encoding, problem.cost_params
     if problem.cost == "spso":
         cp = [p.w_length, p.w_threat, p.w_altitude, p.w_smooth, p.drone_size,

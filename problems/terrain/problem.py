@@ -109,10 +109,11 @@ class TerrainProblem:
         return {"cost": t["cost"], **{name: t[name] for name in self.term_names}}
 
     def row_kernel(self) -> tuple[str, tuple] | None:
-        """("terrain", the arguments of ``kernel.cost_row``) for a compiled optimizer loop.
+        """("terrain", the arguments of ``kernel.price_rows``) for a compiled optimizer loop.
 
-        None with ``backend="numpy"``. An optimizer's ``sweep`` prices one row at a time with
-        it, through the runner, which counts every row (``experiments.runner.iterate``).
+        None with ``backend="numpy"``. An optimizer's ``sweep`` prices its rows inside its
+        own compiled loop with it (``kernel.price_rows``, ``decode_rows``, ``price_until``),
+        through the runner, which counts every row (``experiments.runner.iterate``).
         """
         if self.backend != "numba":
             return None
