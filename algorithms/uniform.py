@@ -126,8 +126,8 @@ _G4_HI, _G4_LO = _split(G4)
 LANES = 32  # chains of the long fills: s_{j+L} = a^L s_j + c (a^(L-1) + ... + 1)
 _AL_HI, _AL_LO = _split(pow(MULTIPLIER, LANES, 1 << 128))
 _GL_HI, _GL_LO = _split(sum(pow(MULTIPLIER, k, 1 << 128) for k in range(LANES)) & MASK)
-_M32_, _S32_ = np.uint64(0xFFFFFFFF), np.uint64(32)
-_AL0, _AL1 = _AL_LO & _M32_, _AL_LO >> _S32_
+_M32, _S32 = np.uint64(0xFFFFFFFF), np.uint64(32)  # the low-half mask, the half shift
+_AL0, _AL1 = _AL_LO & _M32, _AL_LO >> _S32
 
 
 @njit(cache=True)
@@ -151,10 +151,10 @@ def _fill_lanes(out, words):
         base = b * LANES
         for j in range(LANES):  # s <- a^L s + c G_L (mod 2^128) in every chain
             s_hi, s_lo = hi[j], lo[j]
-            x0, x1 = s_lo & _M32_, s_lo >> _S32_
+            x0, x1 = s_lo & _M32, s_lo >> _S32
             p00, p01, p10, p11 = x0 * _AL0, x0 * _AL1, x1 * _AL0, x1 * _AL1
-            middle = (p00 >> _S32_) + (p01 & _M32_) + (p10 & _M32_)
-            upper = p11 + (p01 >> _S32_) + (p10 >> _S32_) + (middle >> _S32_)  # of s_lo a_lo
+            middle = (p00 >> _S32) + (p01 & _M32) + (p10 & _M32)
+            upper = p11 + (p01 >> _S32) + (p10 >> _S32) + (middle >> _S32)  # of s_lo a_lo
             new_lo = s_lo * _AL_LO + cl_lo
             carry = np.uint64(1) if new_lo < cl_lo else zero
             new_hi = upper + s_lo * _AL_HI + s_hi * _AL_LO + cl_hi + carry
@@ -245,22 +245,26 @@ def stream(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray] | None:
     return found
 
 
-_M32 = np.uint64(0xFFFFFFFF)
-_S32 = np.uint64(32)
+@njit(cache=True, inline="always")
+def _step(words):
+    """s <- a s + c (mod 2^128) on the state words, in place: the new (hi, lo)."""
+    hi, lo = _mul_add(words[1], words[0], _A_HI, _A_LO, words[3], words[2])
+    words[1], words[0] = hi, lo
+    return hi, lo
 
 
 @njit(cache=True, inline="always")
 def next64(words):
-    """numpy's pcg64_next64 on the state words: s <- a s + c (mod 2^128), XSL-RR of the new s."""
-    hi, lo = _mul_add(words[1], words[0], _A_HI, _A_LO, words[3], words[2])
-    words[1], words[0] = hi, lo
+    """numpy's pcg64_next64 on the state words: one step, then XSL-RR of the new state."""
+    hi, lo = _step(words)
     return _xsl_rr(hi, lo)
 
 
 @njit(cache=True, inline="always")
 def next_double(words):
-    """numpy's next_double: (x >> 11) 2^-53 of the next 64-bit output (``rng.random()``)."""
-    return np.float64(np.int64(next64(words) >> np.uint64(11))) * (1.0 / 9007199254740992.0)
+    """numpy's next_double (``rng.random()``): one step, then ``_double`` of the new state."""
+    hi, lo = _step(words)
+    return _double(hi, lo)
 
 
 @njit(cache=True, inline="always")

@@ -44,3 +44,14 @@ def special_coordinates(rng: np.random.Generator, X: np.ndarray, V: np.ndarray, 
     if seed % 2:  # a NaN bound
         (lower if seed % 4 == 1 else upper)[int(rng.integers(0, dim))] = np.nan
     return X, V, lower, upper
+
+
+def twin_generators(seed: int,
+                    cached: int | None = None) -> tuple[np.random.Generator, np.random.Generator]:
+    """Two PCG64 generators in one state, for the tests of draws made compiled against
+    numpy's own: numpy's 32-bit cache full (one 32-bit draw made) when ``cached`` is 1,
+    by default for odd seeds."""
+    one, two = np.random.default_rng(seed), np.random.default_rng(seed)
+    for rng in (one, two):
+        rng.integers(0, 9, size=seed % 2 if cached is None else cached)
+    return one, two

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from bits import twin_generators
 
 from uavbench.algorithms import de
 
@@ -204,9 +205,7 @@ def test_a_generations_draws_made_compiled_are_numpys(seed):
     n, dim = int(rng.integers(4, 300)), int(rng.integers(1, 40))
     params = replace(de.Params(), crossover_rate=float(rng.random()),
                      scale_min=float(rng.random()), scale_max=1.0 + float(rng.random()))
-    fast, slow = np.random.default_rng(seed), np.random.default_rng(seed)
-    for g in (fast, slow):
-        g.integers(0, 9, size=seed % 2)  # numpy's 32-bit cache full for odd seeds
+    fast, slow = twin_generators(seed)  # numpy's 32-bit cache full for odd seeds
     for a, b in zip(de.draw_generation(params, n, dim, fast),
                     de.draw_generation_numpy(params, n, dim, slow), strict=True):
         assert a.dtype == b.dtype and np.array_equal(a, b)

@@ -8,7 +8,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 import yaml
-from bits import same_bits
+from bits import same_bits, twin_generators
 
 from uavbench.algorithms import jso, lshade, shade
 from uavbench.algorithms.base import stable_order
@@ -84,9 +84,7 @@ def test_sampling_with_its_draws_compiled_equals_the_reference(seed):
     # means near 0 force many redraws of F; CR means outside [0, 1] are clipped
     state = replace(state, memory_f=state.memory_f * [1.0, 0.05, 0.0, 3.0][seed % 4],
                     memory_cr=state.memory_cr * 1.6 - 0.3)
-    fast, slow = np.random.default_rng(seed + 7), np.random.default_rng(seed + 7)
-    for g in (fast, slow):
-        g.integers(0, 9, size=seed % 2)  # numpy's 32-bit cache full for odd seeds
+    fast, slow = twin_generators(seed + 7, cached=seed % 2)
     F, CR = shade.sample_parameters(fast, state)
     F_ref, CR_ref = shade.sample_parameters_reference(slow, state)
     assert same_bits(F, F_ref) and same_bits(CR, CR_ref)
@@ -102,9 +100,7 @@ def test_the_generation_with_its_draws_compiled_equals_the_reference(seed):
     F = rng.random(n) * (1.0 if seed % 2 else 3.0)
     CR = np.where(rng.random(n) < 0.2, 0.0, rng.random(n))
     p = float(rng.random() * 0.5)
-    fast, slow = np.random.default_rng(seed + 100), np.random.default_rng(seed + 100)
-    for g in (fast, slow):
-        g.integers(0, 9, size=seed % 2)
+    fast, slow = twin_generators(seed + 100, cached=seed % 2)
     U, keys = shade.generation(fast, state, F, 0.8 * F, CR, p)
     U_ref, keys_ref = shade.generation_reference(slow, state, F, 0.8 * F, CR, p)
     assert same_bits(U, U_ref) and same_bits(keys, keys_ref)

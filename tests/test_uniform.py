@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bits import twin_generators
 
 from uavbench.algorithms.uniform import (
     SMALL,
@@ -104,19 +105,12 @@ def test_words_between_refuses_two_streams_and_other_generators():
         words_between(np.random.MT19937(1).state, one)
 
 
-def _twins(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """Two generators in one state, with numpy's 32-bit cache full for odd seeds."""
-    one, two = np.random.default_rng(seed), np.random.default_rng(seed)
-    for rng in (one, two):
-        rng.integers(0, 9, size=seed % 2)
-    return one, two
-
 
 @pytest.mark.parametrize("seed", range(6))
 @pytest.mark.parametrize("high", [1, 2, 7, 30, 499, 2**31 + 12345, 2**32 - 1])
 @pytest.mark.parametrize("size", [0, 1, 5, 500])
 def test_integers_are_numpys_integers_with_the_same_state(seed, high, size):
-    ours, numpys = _twins(seed)
+    ours, numpys = twin_generators(seed)
     drawn = integers(ours, high, size)
     assert drawn.dtype == np.int64
     assert np.array_equal(drawn, numpys.integers(0, high, size=size))
@@ -125,14 +119,14 @@ def test_integers_are_numpys_integers_with_the_same_state(seed, high, size):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_integers_below_are_numpys_with_an_array_of_highs(seed):
-    ours, numpys = _twins(seed)
+    ours, numpys = twin_generators(seed)
     highs = np.random.default_rng(100 + seed).integers(1, 40, size=7 * seed + 1)
     assert np.array_equal(integers_below(ours, highs), numpys.integers(0, highs))
     assert ours.bit_generator.state == numpys.bit_generator.state
 
 
 def test_integers_outside_the_compiled_range_are_numpys_own():
-    ours, numpys = _twins(1)
+    ours, numpys = twin_generators(1)
     assert np.array_equal(integers(ours, 2**40, 9), numpys.integers(0, 2**40, size=9))
     assert ours.bit_generator.state == numpys.bit_generator.state
     with pytest.raises(ValueError):
@@ -157,7 +151,7 @@ def test_the_stream_buffer_is_numpys_32_bit_cache():
 @pytest.mark.parametrize("x", [0, 1, 2, 250, np.arange(7, 40), np.array([5, 3, 9, 1]),
                                np.arange(1000)[::3]])
 def test_permutation_is_numpys_permutation_with_the_same_state(seed, x):
-    ours, numpys = _twins(seed)
+    ours, numpys = twin_generators(seed)
     drawn = permutation(ours, x)
     expected = numpys.permutation(x)
     assert drawn.dtype == expected.dtype and np.array_equal(drawn, expected)
