@@ -33,7 +33,7 @@ from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vnext, Xn):
     """Particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2): its new velocity
     into Vnext[i], its new position into Xn[j], with R[:, j] as r1, r2, r3.
