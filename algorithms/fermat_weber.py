@@ -14,7 +14,7 @@ from uavbench.algorithms import fermat_weber_kernel as kernel
 # OpenBLAS runs dgemv on one thread below m n = 2304 * GEMM_MULTITHREAD_THRESHOLD (4): the
 # compiled steps stay there, where numpy's BLAS and numba's (scipy's) cannot split the sums
 # differently for different thread counts
-_ONE_THREAD_GEMV = 2304 * 4
+ONE_THREAD_GEMV = 2304 * 4
 
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
@@ -33,8 +33,8 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     than 9216 numbers and a (D,) start; anything else takes the reference.
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
-    if not (P.flags.c_contiguous and eta.flags.c_contiguous and P.size < _ONE_THREAD_GEMV) or (
-            start is not None and np.shape(start) != (P.shape[1],)) or not _kernel_agrees():
+    if not (P.flags.c_contiguous and eta.flags.c_contiguous and P.size < ONE_THREAD_GEMV) or (
+            start is not None and np.shape(start) != (P.shape[1],)) or not kernel_agrees():
         return geometric_median_reference(points, weights, iterations, start, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
     F = kernel.centroid(P, eta) if start is None else np.array(start, dtype=np.float64)
@@ -43,7 +43,7 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
 
 
 @cache
-def _kernel_agrees() -> bool:
+def kernel_agrees() -> bool:
     """Whether this machine's numpy sums as the kernel does (einsum's lanes, the pairwise
     sum, the BLAS behind ``@``): probed once on fixed random data; False keeps the reference
     (a numpy built for another baseline, e.g. with FMA, would sum einsum's rows otherwise)."""

@@ -151,3 +151,29 @@ def stable_head(J, p):
             j -= 1
         head[j] = i
     return head
+
+
+@njit(cache=True)
+def elite_median(Jp, Xp, count, finite_only, iterations, tol, start, from_start):
+    """FWL-PSO's attractor (``fwlpso.fermat_weber_attractor``) in one call: the ``count``
+    best personal bests (eq. 11, ``stable_head``; ``finite_only``: the inf ones dropped
+    when the best is finite), F_1 their centroid or ``start`` (``from_start``), then
+    ``weiszfeld``; eq. (14)'s second branch returns the point it met. An empty array when
+    Jp holds a NaN (the caller then takes numpy's sort)."""
+    order = stable_head(Jp, count)
+    if order.size == 0:
+        return np.empty(0)
+    if finite_only and np.isfinite(Jp[order[0]]):
+        kept = 0
+        for j in range(order.size):
+            if np.isfinite(Jp[order[j]]):
+                order[kept] = order[j]
+                kept += 1
+        order = order[:kept]
+    P = np.empty((order.size, Xp.shape[1]))
+    for j in range(order.size):
+        P[j, :] = Xp[order[j], :]
+    eta = np.ones(order.size)
+    F = start.copy() if from_start else centroid(P, eta)
+    hit = weiszfeld(P, eta, F, iterations, tol)
+    return F if hit < 0 else P[hit].copy()

@@ -18,7 +18,7 @@ import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel, pso
 from uavbench.algorithms.base import Algorithm, evolve, stable_order
-from uavbench.algorithms.fermat_weber import geometric_median
+from uavbench.algorithms.fermat_weber import ONE_THREAD_GEMV, geometric_median, kernel_agrees
 from uavbench.checks import check_choice, check_positive_int
 
 
@@ -57,20 +57,46 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
 
 def fermat_weber_attractor(params: Params, state: State,
                            previous: np.ndarray | None) -> np.ndarray:
-    """Eqs. (11) and (13)-(14): the elite pool and its Fermat-Weber location F."""
+    """Eqs. (11) and (13)-(14): the elite pool and its Fermat-Weber location F.
+
+    One compiled call (``fermat_weber_kernel.elite_median``: the elite pool, the start and
+    Weiszfeld's steps) where ``geometric_median`` would take its compiled steps; the same
+    numbers as ``fermat_weber_attractor_reference`` (tested), which takes the rest."""
+    start = previous if params.weiszfeld_start == "previous" else None
+    dim = state.Xp.shape[1]
+    if (params.elite_count * dim < ONE_THREAD_GEMV and state.Xp.dtype == np.float64
+            and state.Jp.dtype == np.float64 and (start is None or np.shape(start) == (dim,))
+            and kernel_agrees()):
+        F = fermat_weber_kernel.elite_median(
+            state.Jp, state.Xp, params.elite_count, params.elite_pool == "finite",
+            params.weiszfeld_iterations, _tolerance(state),
+            _EMPTY if start is None else np.asarray(start, dtype=np.float64), start is not None)
+        if F.size:  # empty: a NaN cost, which numpy's sort places last
+            return F
+    return fermat_weber_attractor_reference(params, state, previous)
+
+
+_EMPTY = np.empty(0)
+
+
+def _tolerance(state: State) -> float:
+    # eq. (14)'s coincidence test: 1e-12 times the box's diagonal (docs/fidelity.md §F2)
+    return 1e-12 * float(np.linalg.norm(state.upper - state.lower))
+
+
+def fermat_weber_attractor_reference(params: Params, state: State,
+                                     previous: np.ndarray | None) -> np.ndarray:
+    """The readable eqs. (11) and (13)-(14): the elite pool by numpy's stable sort, then
+    ``geometric_median``."""
     # elite pool: the p best personal bests by a stable ascending sort, eq. (11)
-    # (compiled: the sort's first p rows by insertion, the same indices; NaN costs: the sort)
-    order = fermat_weber_kernel.stable_head(state.Jp, params.elite_count)
-    if order.size == 0:
-        order = stable_order(state.Jp)[: params.elite_count]
+    order = stable_order(state.Jp)[: params.elite_count]
     if params.elite_pool == "finite" and np.isfinite(state.Jp[order[0]]):
         order = order[np.isfinite(state.Jp[order])]
     elites = state.Xp[order]
     # Weiszfeld start F_1 (§2.2 iii: "any point within a feasible domain")
     # (never an elite: eq. 14 makes every elite a fixed point, docs/fidelity.md §F1)
     start = previous if params.weiszfeld_start == "previous" else None
-    tol = 1e-12 * float(np.linalg.norm(state.upper - state.lower))
-    return geometric_median(elites, None, params.weiszfeld_iterations, start, tol)
+    return geometric_median(elites, None, params.weiszfeld_iterations, start, _tolerance(state))
 
 
 def sweep(params: Params, state: State, rng: np.random.Generator,

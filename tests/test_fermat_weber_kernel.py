@@ -14,15 +14,15 @@ from bits import same_bits
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
 from uavbench.algorithms.fermat_weber import (
-    _kernel_agrees,
     geometric_median,
     geometric_median_reference,
+    kernel_agrees,
 )
 
 
 def test_this_machine_takes_the_compiled_steps():
     # the probe geometric_median runs before it compiles; False would mean the reference
-    assert _kernel_agrees()
+    assert kernel_agrees()
 
 
 def _points(rng: np.random.Generator, p: int, dim: int) -> np.ndarray:
@@ -126,3 +126,39 @@ def test_stable_head_equals_the_stable_sort():
         assert np.array_equal(head, np.argsort(J, kind="stable")[:p]), trial
     J = np.array([1.0, np.nan, 0.0])
     assert kernel.stable_head(J, 2).size == 0  # NaN: the caller sorts
+
+
+def test_fwlpso_attractor_in_one_call_equals_the_reference():
+    # fwlpso.fermat_weber_attractor (kernel.elite_median: the elite pool, F_1, Weiszfeld) and
+    # the numpy sort + geometric_median, for every pool and start, with ties, inf and NaN costs
+    from dataclasses import replace
+
+    from uavbench.algorithms import fwlpso
+
+    rng = np.random.default_rng(13)
+    base = fwlpso.Params()
+    for trial in range(400):
+        n, dim = int(rng.integers(2, 80)), int(rng.integers(1, 40))
+        lower, upper = np.zeros(dim), np.full(dim, 100.0)
+        Xp = rng.uniform(0.0, 100.0, size=(n, dim))
+        Jp = rng.normal(size=n)
+        if trial % 5 == 1:
+            Jp = np.round(Jp)  # ties
+        if trial % 5 == 2:
+            Jp[rng.random(n) < 0.6] = np.inf
+        if trial % 5 == 3:
+            Jp[:] = np.inf
+        if trial % 40 == 4:
+            Jp[rng.integers(n)] = np.nan  # numpy's sort places it last: the reference path
+        if trial % 7 == 0:
+            Xp[rng.integers(n)] = Xp[0]  # a repeated elite
+        state = fwlpso.State(X=Xp, V=np.zeros_like(Xp), Xp=Xp, Jp=Jp, vmax=upper,
+                             lower=lower, upper=upper, best_x=Xp[0], attractor=Xp[0], w=1.0)
+        previous = Xp[int(rng.integers(n))].copy() if trial % 3 else rng.uniform(0, 100, dim)
+        params = replace(base, population_size=max(n, 2), elite_count=int(rng.integers(1, n + 1)),
+                         weiszfeld_iterations=int(rng.integers(0, 30)),
+                         elite_pool=("all", "finite")[trial % 2],
+                         weiszfeld_start=("centroid", "previous")[(trial // 2) % 2])
+        ours = fwlpso.fermat_weber_attractor(params, state, previous)
+        reference = fwlpso.fermat_weber_attractor_reference(params, state, previous)
+        assert same_bits(ours, reference), trial
