@@ -95,6 +95,14 @@ class Algorithm:
     # optional: sweep(params, state, rng, row_kernel) -> (state, costs) | None, one whole
     # iteration priced through a problem's compiled one-row cost (the runner counts the costs)
     sweep: Callable[..., Any] | None = None
+    # optional: sweeps(params, state, rng, row_kernel, iterations, evaluations) -> Sweeps |
+    # None, ``sweep`` repeated in one compiled loop until either budget left is reached
+    sweeps: Callable[..., Any] | None = None
+
+
+# what ``sweeps`` returns: (state, every cost in order, the rows priced in each iteration,
+# the best cost after each iteration)
+Sweeps = tuple[Any, np.ndarray, np.ndarray, np.ndarray]
 
 
 # ---- array helpers shared by the PSO family and the evolutionary baselines ----------------

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel, pso
-from uavbench.algorithms.base import Algorithm, evolve, stable_order
+from uavbench.algorithms.base import Algorithm, Sweeps, evolve, stable_order
 from uavbench.algorithms.fermat_weber import ONE_THREAD_GEMV, geometric_median, kernel_agrees
 from uavbench.checks import check_choice, check_positive_int
 
@@ -110,5 +110,21 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
     return evolve(state, attractor=fermat_weber_attractor(params, state, previous)), fitness
 
 
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``pso.sweeps`` with F as the attractor, computed in the loop as ``sweep`` computes it
+    (``fermat_weber_kernel.elite_median``); None where ``fermat_weber_attractor`` would not
+    take that call."""
+    dim = state.Xp.shape[1]
+    if not (params.elite_count * dim < ONE_THREAD_GEMV and kernel_agrees()) or \
+            state.Xp.dtype != np.float64 or np.shape(state.attractor) != (dim,):
+        return None
+    fwl = (int(params.elite_count), params.elite_pool == "finite",
+           int(params.weiszfeld_iterations), _tolerance(state),
+           params.weiszfeld_start == "previous")
+    return pso._sweeps(params, state, rng, row_kernel, iterations, evaluations, fwl)
+
+
 ALGORITHM = Algorithm(name="fwlpso", label="FWL-PSO", Params=Params, init=init, ask=ask,
-                      tell=tell, sweep=sweep)
+                      tell=tell, sweep=sweep, sweeps=sweeps)

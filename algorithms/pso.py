@@ -35,6 +35,7 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     as_bounds,
     clip_to_box,
     evolve,
@@ -42,7 +43,7 @@ from uavbench.algorithms.base import (
     improve_personal_best,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import uniform
+from uavbench.algorithms.uniform import stream, uniform
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -265,6 +266,63 @@ def _sync_sweep(params: Params, state: State, rng: np.random.Generator,
     return _end_iteration(params, _with_global_best(state)), fitness
 
 
+def sweeps(params: Params, state: State, rng: np.random.Generator, row_kernel: tuple[str, tuple],
+           iterations: int | None, evaluations: int | None) -> Sweeps | None:
+    """``sweep`` repeated in one compiled loop (``pso_kernel.sync_terrain_run``,
+    ``async_terrain_run``) until ``iterations`` more iterations are done or ``evaluations``
+    more rows are priced (the iteration that reaches it ends): the same numbers, draws and
+    state as that many ``sweep`` calls (tested), without a return to Python between them.
+    None where ``sweep`` declines, or where the generator's words are not at hand
+    (``uniform.stream``); the runner then sweeps one iteration at a time."""
+    return _sweeps(params, state, rng, row_kernel, iterations, evaluations, None)
+
+
+def _sweeps(params: Params, state: State, rng: np.random.Generator,
+            row_kernel: tuple[str, tuple], iterations: int | None, evaluations: int | None,
+            fwl: tuple | None) -> Sweeps | None:
+    """``sweeps`` with FWL-PSO's attractor (``fwl``: ``pso_kernel.sync_terrain_run``'s tuple)
+    or X_G (None)."""
+    name, args = row_kernel
+    n = state.X.shape[0]
+    count = _iterations_left(iterations, evaluations, n)
+    if name != "terrain" or not state.initialised or state.cursor != 0 or count < 1 or \
+            stream(rng) is None:
+        return None
+    from uavbench.algorithms import pso_kernel  # numba loads only here
+
+    words = stream(rng)[0]
+    c = np.ascontiguousarray
+    common = (float(params.inertia_damping), float(params.cognitive), float(params.social),
+              c(state.vmax), c(state.lower), c(state.upper), params.boundary == "mirror", args,
+              words, count)
+    if params.gbest_update == "synchronous":
+        X, V, Xp, Jp, attractor, first, w, done, finite, costs, bests = \
+            pso_kernel.sync_terrain_run(c(state.X), c(state.V), c(state.Xp), c(state.Jp),
+                                        c(state.attractor, np.float64), float(state.w),
+                                        *common, fwl or (0, False, 0, 0.0, False))
+        if not finite:
+            raise ValueError("pso sweep: the moved swarm holds non-finite values (NaN or inf)")
+        state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=Xp[first], best_f=float(Jp[first]),
+                       attractor=attractor, w=w, iteration=state.iteration + done,
+                       pending_V=None)
+        return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
+    X, V, Xp, Jp = state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy()
+    attractor = state.attractor.copy()
+    best_f, w, costs, bests = pso_kernel.async_terrain_run(
+        X, V, Xp, Jp, attractor, float(state.best_f), float(state.w), *common)
+    # X_G and the attractor are one point in this mode (``_tell_asynchronous``)
+    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=attractor, best_f=float(best_f),
+                   attractor=attractor, w=w, iteration=state.iteration + count)
+    return state, costs.reshape(-1), np.full(count, n, dtype=np.int64), bests
+
+
+def _iterations_left(iterations: int | None, evaluations: int | None, rows: int) -> int:
+    """Whole iterations of ``rows`` evaluations each until either budget is reached."""
+    counts = [left for left in (iterations, None if evaluations is None
+                                else -(-evaluations // rows)) if left is not None]
+    return min(counts) if counts else 0
+
+
 def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:
     out = A.copy()
     out[rows] = values
@@ -272,4 +330,4 @@ def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:
 
 
 ALGORITHM = Algorithm(name="pso", label="PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep)
+                      sweep=sweep, sweeps=sweeps)

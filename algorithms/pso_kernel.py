@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavbench.algorithms.fermat_weber_kernel import elite_median
 from uavbench.algorithms.numpy_float import np_clip
+from uavbench.algorithms.uniform import _fill_words
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import (
     BLOCK,
@@ -157,6 +159,85 @@ def sync_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, 
                 Jpn[i] = Jp[i]
                 Xpn[i, :] = Xp[i, :]
     return Xn, Vn, Xpn, Jpn, costs, True
+
+
+@njit(cache=True)
+def first_least(J):
+    """``base.first_best``: the first row of least cost (``np.argmin``; no NaN, the runner
+    refuses it)."""
+    first = 0
+    for i in range(1, J.shape[0]):
+        if J[i] < J[first]:
+            first = i
+    return first
+
+
+@njit(cache=True)
+def sync_terrain_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, mirror,
+                     kernel, words, iterations, fwl):
+    """``iterations`` synchronous iterations in one loop, each ``pso.sweep``'s: R1, R2 drawn
+    as ``draw_pair`` draws them (one fill of the generator's words, ``uniform.stream``),
+    ``sync_terrain_sweep``, the global best (eqs. 11-12, ``first_least``) and the attractor,
+    then the inertia damping.
+
+    ``fwl`` = (p, finite pool, Weiszfeld steps, tol, from the previous F): p = 0 is PSO's
+    attractor X_G; p > 0 FWL-PSO's F (``fermat_weber_kernel.elite_median``, eqs. 11, 13-14).
+    Returns (X, V, Xp, Jp, attractor, first, w, done, finite, costs (done, N), bests
+    (done,)): ``first`` the global best's row, ``bests`` J_G after each iteration. The loop
+    ends early when a move leaves a non-finite coordinate (``finite`` False, nothing of that
+    iteration priced: the caller refuses it, as ``evaluate`` does), or after an iteration
+    that priced a NaN (F undefined; the runner refuses the NaN it returns).
+    """
+    elite_count, finite_only, steps, tol, from_start = fwl
+    n, dim = X.shape
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    R = np.empty((2, n, dim))
+    first = first_least(Jp)
+    for t in range(iterations):
+        # this iteration's randoms, R1 then R2 (eq. 15), in ask's order
+        _fill_words(R.reshape(-1), words)
+        Xn, Vn, Xpn, Jpn, f, finite = sync_terrain_sweep(X, V, Xp, Jp, R[0], R[1], attractor,
+                                                         w, c1, c2, vmax, lower, upper,
+                                                         mirror, kernel)
+        if not finite:
+            return X, V, Xp, Jp, attractor, first, w, t, False, costs[:t], bests[:t]
+        X, V, Xp, Jp = Xn, Vn, Xpn, Jpn
+        costs[t, :] = f
+        # elite and global best, eqs. (11)-(12); the attractor, X_G or F
+        first = first_least(Jp)
+        bests[t] = Jp[first]
+        if elite_count == 0:
+            attractor = Xp[first].copy()
+        else:
+            F = elite_median(Jp, Xp, elite_count, finite_only, steps, tol, attractor,
+                             from_start)
+            if F.size == 0:  # a NaN cost: the runner refuses it
+                return X, V, Xp, Jp, attractor, first, w, t + 1, True, costs[:t + 1], \
+                    bests[:t + 1]
+            attractor = F
+        # inertia damping once per iteration (docs/fidelity.md §F11)
+        w = w * damping
+    return X, V, Xp, Jp, attractor, first, w, iterations, True, costs, bests
+
+
+@njit(cache=True)
+def async_terrain_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower, upper,
+                      mirror, kernel, words, iterations):
+    """``iterations`` asynchronous iterations in one loop, in place, each ``pso.sweep``'s: R1,
+    R2 drawn as ``draw_pair`` draws them, ``async_terrain_sweep``, the inertia damping.
+    Returns (best_f, w, costs (iterations, N), bests (iterations,))."""
+    n, dim = X.shape
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    R = np.empty((2, n, dim))
+    for t in range(iterations):
+        # this iteration's randoms, R1 then R2 (eq. 15), in ask's order
+        _fill_words(R.reshape(-1), words)
+        best_f, _ = async_terrain_sweep(X, V, Xp, Jp, R[0], R[1], attractor, best_f, w, c1, c2,
+                                        vmax, lower, upper, mirror, costs[t], kernel)
+        bests[t] = best_f
+        # inertia damping once per iteration (docs/fidelity.md §F11)
+        w = w * damping
+    return best_f, w, costs, bests
 
 
 @njit(cache=True)

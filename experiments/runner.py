@@ -147,7 +147,9 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
 
     ``row_kernels=True`` lets an algorithm with a ``sweep`` use the problem's compiled
     one-row cost (``problem.row_kernel()``, where it has one): the same numbers, no rows
-    discarded (``evaluations_discarded`` is then 0 where speculation would discard).
+    discarded (``evaluations_discarded`` is then 0 where speculation would discard). An
+    algorithm with ``sweeps`` then runs the iterations left in one compiled loop, the same
+    numbers and curve as one ``sweep`` per iteration.
     """
     t0 = time.perf_counter()
     counter = Counter()
@@ -156,7 +158,20 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
     row_kernel = kernel_of() if kernel_of is not None else None
     iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
         [algorithm.best(state)[1]]
+    sweeps = getattr(algorithm, "sweeps", None) if row_kernel is not None else None
     while not _spent(budget, state.iteration, evaluations[-1]):
+        done = None if sweeps is None else sweeps(
+            params, state, rng, row_kernel, _left(budget.iterations, state.iteration),
+            _left(budget.evaluations, evaluations[-1]))
+        if done is not None and len(done[2]):
+            # several iterations in one compiled loop: every cost checked and counted here,
+            # the curve's rows those the iterations one at a time would have recorded
+            state, costs, rows, after = done
+            counter.count(problem, costs, int(np.sum(rows)))
+            iterations.extend(range(state.iteration - len(rows) + 1, state.iteration + 1))
+            evaluations.extend((evaluations[-1] + np.cumsum(rows)).tolist())
+            bests.extend(np.asarray(after, dtype=np.float64).tolist())
+            continue
         state = iterate(algorithm, params, state, problem, rng, counter, row_kernel)
         iterations.append(state.iteration)
         evaluations.append(counter.computed - state.discarded)
@@ -188,6 +203,10 @@ def check_best(problem: Problem, best_x: np.ndarray, best_f: float) -> None:
     if not same:
         raise ValueError(f"run: the stored best_x costs {again!r}, not the reported best_f "
                          f"{best_f!r} (the algorithm's best and its cost disagree)")
+
+
+def _left(limit: int | None, used: int) -> int | None:
+    return None if limit is None else limit - used
 
 
 def _spent(budget: Budget, iteration: int, evaluations: int) -> bool:

@@ -1,0 +1,108 @@
+"""Many iterations in one compiled loop (``sweeps``: ``pso_kernel.sync_terrain_run``,
+``async_terrain_run``) against one ``sweep`` per iteration and against ask/tell.
+
+Same seed, same numbers: the whole curve, the best and its vector, the counted evaluations,
+the state the loop leaves and the generator's state after it, under iteration and
+evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start)
+and SPSO's asynchronous best.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import ALGORITHMS
+from uavbench.experiments.runner import Budget, Counter, run, start
+from uavbench.experiments.seeding import run_rng
+from uavbench.problems import build_problem
+from uavbench.problems.terrain.scenario import read_config
+
+PSO, FWLPSO, SPSO = ALGORITHMS["pso"], ALGORITHMS["fwlpso"], ALGORITHMS["spso"]
+
+CASES = [
+    ("cartesian", PSO, PSO.Params(population_size=45)),
+    ("spherical", PSO, replace(PSO.Params(population_size=33), boundary="mirror")),
+    ("cartesian", FWLPSO, FWLPSO.Params(population_size=70, elite_count=4)),
+    ("cartesian", FWLPSO, FWLPSO.Params(population_size=64, elite_count=5,
+                                        elite_pool="finite", weiszfeld_start="previous")),
+    ("spherical", SPSO, SPSO.Params(population_size=40)),
+]
+
+
+def _problem(cost: str, encoding: str):
+    return build_problem({**read_config("e1"), "data_dir": None, "cost": cost,
+                          "encoding": encoding})
+
+
+def _run(algorithm, params, problem, budget, seed, row_kernels=True):
+    rng = run_rng(seed, algorithm.name, problem.name)
+    result = run(algorithm, params, problem, budget, rng, max_redraws=1000,
+                 row_kernels=row_kernels)
+    return result, rng
+
+
+@pytest.mark.parametrize(("encoding", "algorithm", "params"), CASES)
+@pytest.mark.parametrize("cost", ["spso", "paper"])
+@pytest.mark.parametrize("budget", [(9, None), (None, 333), (4, 10_000)])
+def test_one_loop_equals_a_sweep_per_iteration_and_ask_tell(encoding, algorithm, params, cost,
+                                                            budget):
+    problem = _problem(cost, encoding)
+    # the evaluations budget counts from those of the initial swarm (its redraws)
+    initial = int(_run(algorithm, params, problem, Budget(iterations=1), 2)[0]
+                  .curve["evaluations"].iloc[0])
+    iterations, evaluations = budget
+    budget = Budget(iterations=iterations,
+                    evaluations=None if evaluations is None else initial + evaluations)
+    looped, a = _run(algorithm, params, problem, budget, 2)
+    swept, b = _run(replace(algorithm, sweeps=None), params, problem, budget, 2)
+    told, c = _run(algorithm, params, problem, budget, 2, row_kernels=False)
+    for other in (swept, told):
+        assert looped.best_f == other.best_f
+        assert np.array_equal(looped.best_x, other.best_x)
+        assert looped.curve.equals(other.curve)
+        assert looped.evaluations == other.evaluations
+        assert looped.iterations == other.iterations
+    assert looped.evaluations_discarded == swept.evaluations_discarded == 0
+    assert a.bit_generator.state == b.bit_generator.state == c.bit_generator.state
+    fresh = run_rng(2, algorithm.name, problem.name).bit_generator.state
+    assert a.bit_generator.state != fresh and looped.iterations >= 1  # it drew and iterated
+
+
+@pytest.mark.parametrize(("encoding", "algorithm", "params"), CASES)
+def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
+    problem = _problem("spso", encoding)
+    first = start(algorithm, params, problem, np.random.default_rng(4), Counter(), 1000)
+    a, b = np.random.default_rng(9), np.random.default_rng(9)
+    looped, costs, rows, bests = algorithm.sweeps(params, first, a, problem.row_kernel(), 6,
+                                                  None)
+    swept, priced = first, []
+    for _ in range(6):
+        swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
+        priced.append(each)
+    assert np.array_equal(costs, np.concatenate(priced))
+    assert rows.tolist() == [params.population_size] * 6 and bests[-1] == swept.best_f
+    for field in ("X", "V", "Xp", "Jp", "attractor", "best_x"):
+        assert np.array_equal(getattr(looped, field), getattr(swept, field)), field
+    assert (looped.w, looped.best_f, looped.iteration, looped.cursor) == \
+        (swept.w, swept.best_f, swept.iteration, swept.cursor)
+    assert a.bit_generator.state == b.bit_generator.state
+    assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
+
+
+def test_declined_without_the_generators_words_or_the_kernel():
+    problem = _problem("spso", "cartesian")
+    params = PSO.Params(population_size=20)
+    state = start(PSO, params, problem, np.random.default_rng(0), Counter())
+    other = np.random.Generator(np.random.MT19937(0))
+    assert PSO.sweeps(params, state, other, problem.row_kernel(), 5, None) is None
+    assert PSO.sweeps(params, state, np.random.default_rng(0), ("another", ()), 5, None) is None
+    assert PSO.sweeps(params, state, np.random.default_rng(0), problem.row_kernel(), 0,
+                      None) is None
+    # declined, the run sweeps one iteration at a time: still ask/tell's numbers
+    budget = Budget(iterations=5)
+    runs = [run(algorithm, params, problem, budget, np.random.Generator(np.random.MT19937(3)),
+                row_kernels=kernels) for algorithm, kernels in ((PSO, True), (PSO, False))]
+    assert runs[0].curve.equals(runs[1].curve)
