@@ -105,6 +105,14 @@ class Algorithm:
 Sweeps = tuple[Any, np.ndarray, np.ndarray, np.ndarray]
 
 
+def iterations_left(iterations: int | None, evaluations: int | None, rows: int) -> int:
+    """For ``sweeps``: whole iterations of ``rows`` evaluations each until either budget left
+    is reached (the iteration that reaches the evaluations ends the run, as the runner's)."""
+    counts = [left for left in (iterations, None if evaluations is None
+                                else -(-evaluations // rows)) if left is not None]
+    return max(0, min(counts)) if counts else 0
+
+
 # ---- array helpers shared by the PSO family and the evolutionary baselines ----------------
 
 

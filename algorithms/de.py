@@ -32,10 +32,12 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     as_bounds,
     clip_to_box,
     evolve,
     first_best,
+    iterations_left,
     uniform_in_box,
 )
 from uavbench.algorithms.uniform import integers, stream, uniform, uniform_between
@@ -293,5 +295,35 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
     return evolve(state, X=X, fitness=J, iteration=state.iteration + 1), costs
 
 
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``sweep`` repeated in one compiled loop (``de_kernel.in_place_terrain_run``) until
+    ``iterations`` more generations are done or ``evaluations`` more rows are priced: the
+    same numbers, draws and state as that many ``sweep`` calls (tested). None where
+    ``sweep`` declines or ``draw_generation`` would draw in numpy."""
+    name, args = row_kernel
+    n, dim = state.X.shape
+    count = iterations_left(iterations, evaluations, n)
+    found = stream(rng) if n >= 4 and np.ndim(params.crossover_rate) == 0 and \
+        np.isfinite(params.scale_max - params.scale_min) else None
+    if name != "terrain" or params.replacement != "in_place" or not state.initialised \
+            or state.cursor != 0 or count < 1 or found is None:
+        return None
+    from uavbench.algorithms.de_kernel import in_place_terrain_run  # numba loads only here
+
+    X, J = state.X.copy(), state.fitness.copy()
+    best_x = np.array(state.best_x, dtype=np.float64)
+    best_f, done, finite, costs, bests = in_place_terrain_run(
+        X, J, state.lower, state.upper, params.selection == "strict", best_x,
+        float(state.best_f), args, *found, count, float(params.scale_min),
+        float(params.scale_max), float(params.crossover_rate))
+    if not finite:
+        raise ValueError("de sweep: a trial holds non-finite values (NaN or inf)")
+    state = evolve(state, X=X, fitness=J, best_x=best_x, best_f=float(best_f),
+                   iteration=state.iteration + done)
+    return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
+
+
 ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep)
+                      sweep=sweep, sweeps=sweeps)

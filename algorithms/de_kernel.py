@@ -203,3 +203,30 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
                 best_f = f
                 best_x[:] = U[j, :]
     return costs, best_f, True
+
+
+@njit(cache=True)
+def in_place_terrain_run(X, J, lower, upper, strict, best_x, best_f, kernel, words, buffer,
+                         iterations, scale_min, scale_max, rate):
+    """``iterations`` in-place generations in one loop, in place, each ``de.sweep``'s: the
+    generation's randoms (``drawn_generation``, on the generator's words and 32-bit buffer,
+    ``uniform.stream``), then ``in_place_terrain_sweep``.
+
+    Returns (best_f, done, finite, costs (done, N), bests (done,)), ``bests`` the best cost
+    after each generation; ``finite`` False when a trial held a non-finite value (that
+    generation is not returned: the caller refuses it, as ``evaluate`` does).
+    """
+    n, dim = X.shape
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    for t in range(iterations):
+        # the generation's donors, scale vectors and crossover mask, drawn up front
+        donors, scale, cross = drawn_generation(words, buffer, n, dim, scale_min, scale_max,
+                                                rate)
+        # the sequential target loop, priced in blocks
+        f, best_f, finite = in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper,
+                                                   strict, best_x, best_f, kernel)
+        if not finite:
+            return best_f, t, False, costs[:t], bests[:t]
+        costs[t, :] = f
+        bests[t] = best_f
+    return best_f, iterations, True, costs, bests

@@ -41,6 +41,7 @@ from uavbench.algorithms.base import (
     evolve,
     first_best,
     improve_personal_best,
+    iterations_left,
     uniform_in_box,
 )
 from uavbench.algorithms.uniform import stream, uniform
@@ -284,7 +285,7 @@ def _sweeps(params: Params, state: State, rng: np.random.Generator,
     or X_G (None)."""
     name, args = row_kernel
     n = state.X.shape[0]
-    count = _iterations_left(iterations, evaluations, n)
+    count = iterations_left(iterations, evaluations, n)
     if name != "terrain" or not state.initialised or state.cursor != 0 or count < 1 or \
             stream(rng) is None:
         return None
@@ -314,13 +315,6 @@ def _sweeps(params: Params, state: State, rng: np.random.Generator,
     state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=attractor, best_f=float(best_f),
                    attractor=attractor, w=w, iteration=state.iteration + count)
     return state, costs.reshape(-1), np.full(count, n, dtype=np.int64), bests
-
-
-def _iterations_left(iterations: int | None, evaluations: int | None, rows: int) -> int:
-    """Whole iterations of ``rows`` evaluations each until either budget is reached."""
-    counts = [left for left in (iterations, None if evaluations is None
-                                else -(-evaluations // rows)) if left is not None]
-    return min(counts) if counts else 0
 
 
 def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:

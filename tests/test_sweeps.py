@@ -1,10 +1,11 @@
 """Many iterations in one compiled loop (``sweeps``: ``pso_kernel.sync_terrain_run``,
-``async_terrain_run``) against one ``sweep`` per iteration and against ask/tell.
+``async_terrain_run``, ``de_kernel.in_place_terrain_run``) against one ``sweep`` per
+iteration and against ask/tell.
 
 Same seed, same numbers: the whole curve, the best and its vector, the counted evaluations,
 the state the loop leaves and the generator's state after it, under iteration and
-evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start)
-and SPSO's asynchronous best.
+evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start),
+SPSO's asynchronous best and DE's in-place replacement (both selections).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO = ALGORITHMS["pso"], ALGORITHMS["fwlpso"], ALGORITHMS["spso"]
+PSO, FWLPSO, SPSO, DE = (ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -29,11 +30,15 @@ CASES = [
     ("cartesian", FWLPSO, FWLPSO.Params(population_size=64, elite_count=5,
                                         elite_pool="finite", weiszfeld_start="previous")),
     ("spherical", SPSO, SPSO.Params(population_size=40)),
+    ("spherical", DE, DE.Params(population_size=50)),  # spherical: feasible trials on e2
+    ("spherical", DE, DE.Params(population_size=37, selection="non_strict",
+                                crossover_rate=0.6)),
 ]
+FIELDS = {"de": ("X", "fitness", "best_x")}  # the states' arrays the loop leaves
 
 
-def _problem(cost: str, encoding: str):
-    return build_problem({**read_config("e1"), "data_dir": None, "cost": cost,
+def _problem(cost: str, encoding: str, name: str = "e1"):
+    return build_problem({**read_config(name), "data_dir": None, "cost": cost,
                           "encoding": encoding})
 
 
@@ -73,7 +78,7 @@ def test_one_loop_equals_a_sweep_per_iteration_and_ask_tell(encoding, algorithm,
 
 @pytest.mark.parametrize(("encoding", "algorithm", "params"), CASES)
 def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
-    problem = _problem("spso", encoding)
+    problem = _problem("spso", encoding, "e2")
     first = start(algorithm, params, problem, np.random.default_rng(4), Counter(), 1000)
     a, b = np.random.default_rng(9), np.random.default_rng(9)
     looped, costs, rows, bests = algorithm.sweeps(params, first, a, problem.row_kernel(), 6,
@@ -84,25 +89,29 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
         priced.append(each)
     assert np.array_equal(costs, np.concatenate(priced))
     assert rows.tolist() == [params.population_size] * 6 and bests[-1] == swept.best_f
-    for field in ("X", "V", "Xp", "Jp", "attractor", "best_x"):
+    for field in FIELDS.get(algorithm.name, ("X", "V", "Xp", "Jp", "attractor", "best_x")):
         assert np.array_equal(getattr(looped, field), getattr(swept, field)), field
-    assert (looped.w, looped.best_f, looped.iteration, looped.cursor) == \
-        (swept.w, swept.best_f, swept.iteration, swept.cursor)
+    assert (getattr(looped, "w", 0), looped.best_f, looped.iteration, looped.cursor) == \
+        (getattr(swept, "w", 0), swept.best_f, swept.iteration, swept.cursor)
     assert a.bit_generator.state == b.bit_generator.state
     assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
 
 
-def test_declined_without_the_generators_words_or_the_kernel():
+@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE])
+def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
-    params = PSO.Params(population_size=20)
-    state = start(PSO, params, problem, np.random.default_rng(0), Counter())
+    extra = {"elite_count": 3} if algorithm is FWLPSO else {}
+    params = replace(algorithm.Params(), population_size=20, **extra)
+    state = start(algorithm, params, problem, np.random.default_rng(0), Counter())
     other = np.random.Generator(np.random.MT19937(0))
-    assert PSO.sweeps(params, state, other, problem.row_kernel(), 5, None) is None
-    assert PSO.sweeps(params, state, np.random.default_rng(0), ("another", ()), 5, None) is None
-    assert PSO.sweeps(params, state, np.random.default_rng(0), problem.row_kernel(), 0,
-                      None) is None
+    kernel = problem.row_kernel()
+    assert algorithm.sweeps(params, state, other, kernel, 5, None) is None
+    assert algorithm.sweeps(params, state, np.random.default_rng(0), ("another", ()), 5,
+                            None) is None
+    assert algorithm.sweeps(params, state, np.random.default_rng(0), kernel, 0, None) is None
+    assert algorithm.sweeps(params, state, np.random.default_rng(0), kernel, 2, None) is not None
     # declined, the run sweeps one iteration at a time: still ask/tell's numbers
     budget = Budget(iterations=5)
     runs = [run(algorithm, params, problem, budget, np.random.Generator(np.random.MT19937(3)),
-                row_kernels=kernels) for algorithm, kernels in ((PSO, True), (PSO, False))]
+                row_kernels=kernels) for kernels in (True, False)]
     assert runs[0].curve.equals(runs[1].curve)
