@@ -298,9 +298,10 @@ def _sweeps(params: Params, state: State, rng: np.random.Generator,
               words, count)
     if params.gbest_update == "synchronous":
         X, V, Xp, Jp, attractor, first, w, done, finite, costs, bests = \
-            pso_kernel.sync_terrain_run(c(state.X), c(state.V), c(state.Xp), c(state.Jp),
-                                        c(state.attractor, np.float64), float(state.w),
-                                        *common, fwl or (0, False, 0, 0.0, False))
+            pso_kernel.sync_terrain_run(state.X.copy(), state.V.copy(), state.Xp.copy(),
+                                        state.Jp.copy(), c(state.attractor, np.float64),
+                                        float(state.w), *common,
+                                        fwl or (0, False, 0, 0.0, False))
         if not finite:
             raise ValueError("pso sweep: the moved swarm holds non-finite values (NaN or inf)")
         state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=Xp[first], best_f=float(Jp[first]),

@@ -116,20 +116,20 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
 
 
 @njit(cache=True)
-def sync_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, upper,
-                       mirror, kernel):
-    """One synchronous iteration, eqs. (15)-(19), priced in blocks: new (X, V, Xp, Jp, costs)
-    and whether every moved coordinate is finite (False: nothing priced, as ``evaluate``).
+def sync_terrain_step(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror,
+                      kernel, costs):
+    """One synchronous iteration, eqs. (15)-(19), in place, priced in blocks: X, V, Xp, Jp
+    updated and ``costs`` filled; False (stopped, nothing of the block priced, as
+    ``evaluate`` refuses it) when a moved coordinate is not finite.
 
     ``move_kernel``, the problem's cost and ``improve_kernel`` in one pass: a block of
     ``BLOCK`` particles is moved, priced (``price_rows``, the cost ``evaluate`` computes) and
     its personal bests updated while its rows are still in cache. Every particle moves with
-    the same attractor, so the order changes no number: the same arrays as ``move``, the
-    problem's ``evaluate`` and ``improve_personal_best`` (tested).
+    the same attractor and reads only its own row, so neither the order nor the update in
+    place changes a number: the same arrays as ``move``, the problem's ``evaluate`` and
+    ``improve_personal_best`` (tested).
     """
     n, dim = X.shape
-    Xn, Vn, Xpn, Jpn, costs = np.empty((n, dim)), np.empty((n, dim)), np.empty((n, dim)), \
-        np.empty(n), np.empty(n)
     x, y, z, out, work = block_scratch(dim)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
@@ -138,27 +138,34 @@ def sync_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, 
         # the block's moves, eqs. (15)-(18)
         for i in range(b, b + m):
             for d in range(dim):
-                Vn[i, d], Xn[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
-                                           attractor[d], w, c1, c2, vmax[d], lower[d],
-                                           upper[d], mirror)
+                V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
+                                         attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
+                                         mirror)
         for i in range(b, b + m):  # the problem refuses non-finite candidates
             for d in range(dim):
-                if not np.isfinite(Xn[i, d]):
-                    return Xn, Vn, Xpn, Jpn, costs, False
+                if not np.isfinite(X[i, d]):
+                    return False
         # their costs
-        price_rows(Xn[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work,
+        price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work,
                    spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H,
                    threats, zmin, zmax, cp)
         # personal bests, eq. (19), strict "<"
         for i in range(b, b + m):
-            better = costs[i] < Jp[i]
-            if better:
-                Jpn[i] = costs[i]
-                Xpn[i, :] = Xn[i, :]
-            else:
-                Jpn[i] = Jp[i]
-                Xpn[i, :] = Xp[i, :]
-    return Xn, Vn, Xpn, Jpn, costs, True
+            if costs[i] < Jp[i]:
+                Jp[i] = costs[i]
+                Xp[i, :] = X[i, :]
+    return True
+
+
+@njit(cache=True)
+def sync_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, upper,
+                       mirror, kernel):
+    """``sync_terrain_step`` on copies: new (X, V, Xp, Jp, costs) and whether every moved
+    coordinate was finite (False: nothing priced, as ``evaluate``)."""
+    Xn, Vn, Xpn, Jpn, costs = X.copy(), V.copy(), Xp.copy(), Jp.copy(), np.empty(X.shape[0])
+    finite = sync_terrain_step(Xn, Vn, Xpn, Jpn, R1, R2, attractor, w, c1, c2, vmax, lower,
+                               upper, mirror, kernel, costs)
+    return Xn, Vn, Xpn, Jpn, costs, finite
 
 
 @njit(cache=True)
@@ -175,10 +182,10 @@ def first_least(J):
 @njit(cache=True)
 def sync_terrain_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, mirror,
                      kernel, words, iterations, fwl):
-    """``iterations`` synchronous iterations in one loop, each ``pso.sweep``'s: R1, R2 drawn
-    as ``draw_pair`` draws them (one fill of the generator's words, ``uniform.stream``),
-    ``sync_terrain_sweep``, the global best (eqs. 11-12, ``first_least``) and the attractor,
-    then the inertia damping.
+    """``iterations`` synchronous iterations in one loop, in place, each ``pso.sweep``'s: R1,
+    R2 drawn as ``draw_pair`` draws them (one fill of the generator's words,
+    ``uniform.stream``), ``sync_terrain_step``, the global best (eqs. 11-12,
+    ``first_least``) and the attractor, then the inertia damping.
 
     ``fwl`` = (p, finite pool, Weiszfeld steps, tol, from the previous F): p = 0 is PSO's
     attractor X_G; p > 0 FWL-PSO's F (``fermat_weber_kernel.elite_median``, eqs. 11, 13-14).
@@ -196,13 +203,9 @@ def sync_terrain_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, u
     for t in range(iterations):
         # this iteration's randoms, R1 then R2 (eq. 15), in ask's order
         _fill_words(R.reshape(-1), words)
-        Xn, Vn, Xpn, Jpn, f, finite = sync_terrain_sweep(X, V, Xp, Jp, R[0], R[1], attractor,
-                                                         w, c1, c2, vmax, lower, upper,
-                                                         mirror, kernel)
-        if not finite:
+        if not sync_terrain_step(X, V, Xp, Jp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
+                                 upper, mirror, kernel, costs[t]):
             return X, V, Xp, Jp, attractor, first, w, t, False, costs[:t], bests[:t]
-        X, V, Xp, Jp = Xn, Vn, Xpn, Jpn
-        costs[t, :] = f
         # elite and global best, eqs. (11)-(12); the attractor, X_G or F
         first = first_least(Jp)
         bests[t] = Jp[first]
