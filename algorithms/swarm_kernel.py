@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavbench.algorithms.fermat_weber_kernel import stable_head
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
+from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, shuffle_kernel
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
@@ -153,20 +155,26 @@ def drawn_pair_move(words, buffer, X, V, fitness, first, second, A, w, phi, lowe
 
 
 @njit(cache=True)
-def half_means(X, first, second):
-    """(2, D): the mean of X's rows ``first`` and of its rows ``second`` (TPCSO phase 1, §T3).
+def rows_mean(X, rows, out):
+    """``X[rows].mean(axis=0)`` into ``out`` for D >= 2: numpy adds the rows in turn to a zero
+    start and divides by the count (for D = 1 it sums pairwise, so ``tpcso`` keeps numpy
+    there)."""
+    for d in range(X.shape[1]):
+        out[d] = 0.0
+    for r in range(rows.shape[0]):
+        for d in range(X.shape[1]):
+            out[d] = out[d] + X[rows[r], d]
+    for d in range(X.shape[1]):
+        out[d] = out[d] / rows.shape[0]
 
-    ``X[h].mean(axis=0)`` for D >= 2: numpy adds the rows in turn to a zero start and divides
-    by the count (for D = 1 it sums pairwise, so ``tpcso`` keeps numpy there).
-    """
-    dim = X.shape[1]
-    A = np.zeros((2, dim))
-    for k, rows in enumerate((first, second)):
-        for r in range(rows.shape[0]):
-            for d in range(dim):
-                A[k, d] = A[k, d] + X[rows[r], d]
-        for d in range(dim):
-            A[k, d] = A[k, d] / rows.shape[0]
+
+@njit(cache=True)
+def half_means(X, first, second):
+    """(2, D): the mean of X's rows ``first`` and of its rows ``second`` (TPCSO phase 1, §T3),
+    each ``rows_mean``."""
+    A = np.empty((2, X.shape[1]))
+    rows_mean(X, first, A[0])
+    rows_mean(X, second, A[1])
     return A
 
 
@@ -224,3 +232,89 @@ def roulette_pick(z, u):
         if not c[k] < target:
             return k
     return z.shape[0] - 1
+
+
+@njit(cache=True)
+def phase_attractors_kernel(X, fitness, first, second, best_x, current, exemplar, top_q):
+    """``tpcso.phase_attractors`` (docs/fidelity.md §T3) for D >= 2: (2, D). ``exemplar``:
+    0 mean_of_bests, 1 other_best, 2 top_q_mean; each half's best by ``first_least`` (its
+    first row of least cost), top_q_mean's q best by ``stable_head`` (the stable sort's)."""
+    A = np.empty((2, X.shape[1]))
+    if current == 1:  # the mean of each half
+        rows_mean(X, first, A[0])
+        rows_mean(X, second, A[1])
+        return A
+    if current == 3:  # the global best
+        A[0, :] = best_x
+        A[1, :] = best_x
+        return A
+    halves = (first, second)
+    q = 1 if exemplar != 2 else top_q
+    chosen = np.empty(2 * q, np.int64)
+    for k in range(2):
+        h = halves[k]
+        f = np.empty(h.shape[0])
+        for j in range(h.shape[0]):
+            f[j] = fitness[h[j]]
+        if q == 1:
+            chosen[k] = h[first_least(f)]
+        else:
+            head = stable_head(f, q)
+            for j in range(head.shape[0]):
+                chosen[k * q + j] = h[head[j]]
+    if exemplar == 1:  # the other half's best
+        A[0, :] = X[chosen[1]]
+        A[1, :] = X[chosen[0]]
+        return A
+    rows_mean(X, chosen, A[0])  # the mean of the halves' bests (q of each)
+    A[1, :] = A[0]
+    return A
+
+
+@njit(cache=True)
+def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lower, upper,
+                     kernel, words, buffer, completed, iterations):
+    """``iterations`` TPCSO generations in one loop, each ``tpcso.sweep``'s: a new split
+    (``resplit``: numpy's permutation of 0..N-1, its halves sorted), the phase's attractors
+    (``phase_attractors_kernel``), ``drawn_pair_move``, ``price_absorb``, the best so far
+    (strict "<") and the inertia damping.
+
+    ``params`` = (damping, harmonised, phi, horizon T_m, tau1, tau2, exemplar, top_q,
+    resplit); ``completed`` the generations done before. Returns (X, V, fitness, first,
+    second, best_x, best_f, w, done, finite, costs (done, M), bests (done,)); ``finite``
+    False when a loser's move was not finite (that generation not returned: the caller
+    refuses it, as ``evaluate`` does).
+    """
+    damping, harmonised, phi, horizon, tau1, tau2, exemplar, top_q, resplit = params
+    n = X.shape[0]
+    m = first.shape[0] // 2 + second.shape[0] // 2
+    if resplit:
+        m = (n // 2) // 2 + (n - n // 2) // 2
+    costs, bests = np.empty((iterations, m)), np.empty(iterations)
+    for t in range(iterations):
+        if resplit:  # a random even split, each half ascending (``tpcso.random_halves``)
+            perm = np.arange(n)
+            shuffle_kernel(perm, words, buffer)
+            first, second = np.sort(perm[: n // 2]), np.sort(perm[n // 2:])
+        # the phase of this generation, by progress t / T_m
+        tau = (completed + t) / horizon
+        current = 1 if tau < tau1 else (2 if tau < tau2 else 3)
+        A = phase_attractors_kernel(X, fitness, first, second, best_x, current, exemplar,
+                                    top_q)
+        # pair, compete and move the losers; price and absorb them
+        losers, Vn, Xn = drawn_pair_move(words, buffer, X, V, fitness, first, second, A,
+                                         w if harmonised else 1.0, phi, lower, upper)
+        P, J, f, finite = price_absorb(X, fitness, losers, Xn, kernel)
+        if not finite:
+            return X, V, fitness, first, second, best_x, best_f, w, t, False, costs[:t], \
+                bests[:t]
+        # the best so far (strict "<"): only the losers moved
+        k = first_least(f)
+        if f[k] < best_f:
+            best_f = f[k]
+            best_x = Xn[k].copy()
+        X, V, fitness = P, Vn, J
+        costs[t, :] = f
+        bests[t] = best_f
+        w = w * damping
+    return X, V, fitness, first, second, best_x, best_f, w, iterations, True, costs, bests

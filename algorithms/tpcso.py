@@ -25,11 +25,13 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     absorbing_sweep,
     as_bounds,
     clip_to_box,
     evolve,
     first_best,
+    iterations_left,
     stable_order,
     uniform_in_box,
 )
@@ -235,6 +237,41 @@ def phase_attractors_reference(params: Params, state: State, current: int) -> np
 # tell(ask(...)) with the losers priced and absorbed in one compiled pass
 sweep = absorbing_sweep(ask, _absorbed, "losers", "tpcso")
 
+EXEMPLARS = ("mean_of_bests", "other_best", "top_q_mean")  # swarm_kernel's exemplar codes
+
+
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``sweep`` repeated in one compiled loop (``swarm_kernel.pair_terrain_run``) until
+    ``iterations`` more generations are done or ``evaluations`` more losers are priced: the
+    same numbers, draws and state as that many ``sweep`` calls (tested). None where ``sweep``
+    declines, for D = 1 (numpy's pairwise half means) or without the generator's words."""
+    name, args = row_kernel
+    n, dim = state.X.shape
+    first, second = state.halves
+    m = first.shape[0] // 2 + second.shape[0] // 2
+    count = iterations_left(iterations, evaluations, m)
+    found = stream(rng) if first.dtype == second.dtype == np.int64 else None
+    if name != "terrain" or not state.initialised or dim < 2 or count < 1 or found is None:
+        return None
+    from uavbench.algorithms.swarm_kernel import pair_terrain_run  # numba loads only here
+
+    settings = (float(params.inertia_damping), bool(params.harmonised), float(params.phi),
+                int(params.iterations), float(params.tau1), float(params.tau2),
+                EXEMPLARS.index(params.phase2_exemplar), int(params.top_q),
+                params.split == "resplit")
+    (X, V, fitness, first, second, best_x, best_f, w, done, finite, costs,
+     bests) = pair_terrain_run(state.X, state.V, state.fitness, first, second,
+                               np.array(state.best_x, dtype=np.float64), float(state.best_f),
+                               float(state.w), settings, state.lower, state.upper, args,
+                               *found, int(state.iteration), count)
+    if not finite:
+        raise ValueError("tpcso sweep: the moved rows hold non-finite values (NaN or inf)")
+    state = evolve(state, X=X, V=V, fitness=fitness, halves=(first, second), best_x=best_x,
+                   best_f=float(best_f), w=w, iteration=state.iteration + done)
+    return state, costs.reshape(-1), np.full(done, costs.shape[1], dtype=np.int64), bests
+
 
 ALGORITHM = Algorithm(name="tpcso", label="TPCSO (reconstructed)", Params=Params, init=init,
-                      ask=ask, tell=tell, reconstructed=True, sweep=sweep)
+                      ask=ask, tell=tell, reconstructed=True, sweep=sweep, sweeps=sweeps)

@@ -21,7 +21,7 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO, DE = (ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de"))
+PSO, FWLPSO, SPSO, DE, TPCSO = (ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -34,7 +34,14 @@ CASES = [
     ("spherical", DE, DE.Params(population_size=37, selection="non_strict",
                                 crossover_rate=0.6)),
 ]
-FIELDS = {"de": ("X", "fitness", "best_x")}  # the states' arrays the loop leaves
+# TPCSO's horizon T_m = 6: every phase within the runs below
+CASES += [("cartesian", TPCSO, TPCSO.Params(population_size=40, iterations=6)),
+          ("spherical", TPCSO, TPCSO.Params(population_size=41, iterations=6, split="resplit",
+                                            phase2_exemplar="other_best")),
+          ("cartesian", TPCSO, TPCSO.Params(population_size=30, iterations=6, harmonised=True,
+                                            phase2_exemplar="top_q_mean", top_q=3))]
+FIELDS = {"de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
+          "tpcso": ("X", "V", "fitness", "best_x")}
 
 
 def _problem(cost: str, encoding: str, name: str = "e1"):
@@ -88,16 +95,19 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
         swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
         priced.append(each)
     assert np.array_equal(costs, np.concatenate(priced))
-    assert rows.tolist() == [params.population_size] * 6 and bests[-1] == swept.best_f
+    assert rows.tolist() == [len(each)] * 6 and bests[-1] == swept.best_f
+    if algorithm is TPCSO:
+        assert all(np.array_equal(a, b) for a, b in zip(looped.halves, swept.halves, strict=True))
     for field in FIELDS.get(algorithm.name, ("X", "V", "Xp", "Jp", "attractor", "best_x")):
         assert np.array_equal(getattr(looped, field), getattr(swept, field)), field
-    assert (getattr(looped, "w", 0), looped.best_f, looped.iteration, looped.cursor) == \
-        (getattr(swept, "w", 0), swept.best_f, swept.iteration, swept.cursor)
+    assert (getattr(looped, "w", 0), looped.best_f, looped.iteration,
+            getattr(looped, "cursor", 0)) == \
+        (getattr(swept, "w", 0), swept.best_f, swept.iteration, getattr(swept, "cursor", 0))
     assert a.bit_generator.state == b.bit_generator.state
     assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
 
 
-@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE])
+@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO])
 def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
     extra = {"elite_count": 3} if algorithm is FWLPSO else {}

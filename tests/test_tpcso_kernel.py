@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from bits import same_bits, special_coordinates, swarm_arrays
 
-from uavbench.algorithms import tpcso
+from uavbench.algorithms import swarm_kernel, tpcso
 
 
 def _swarm(rng: np.random.Generator, n: int, dim: int, ties: bool, infs: bool,
@@ -79,8 +79,13 @@ def test_phase_attractors_equal_the_numpy_reference(seed: int, exemplar: str) ->
                         best_x=X[1], halves=state.halves, initialised=True)
     params = tpcso.Params(population_size=n, phase2_exemplar=exemplar, top_q=min(3, n // 2))
     for current in (1, 2, 3):
-        assert same_bits(tpcso.phase_attractors(params, state, current),
-                     tpcso.phase_attractors_reference(params, state, current))
+        reference = tpcso.phase_attractors_reference(params, state, current)
+        assert same_bits(tpcso.phase_attractors(params, state, current), reference)
+        if dim >= 2:  # the whole-run loop's (tpcso.sweeps): numpy's pairwise mean at D = 1
+            ours = swarm_kernel.phase_attractors_kernel(
+                X, fitness, *state.halves, state.best_x, current,
+                tpcso.EXEMPLARS.index(exemplar), params.top_q)
+            assert same_bits(ours, reference), current
 
 
 @pytest.mark.parametrize("seed", range(3))
