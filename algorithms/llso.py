@@ -26,11 +26,13 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     absorbing_sweep,
     as_bounds,
     clip_to_box,
     evolve,
     first_best,
+    iterations_left,
     stable_order,
     uniform_in_box,
 )
@@ -254,5 +256,39 @@ def relative_improvement(previous: float, current: float) -> float:
 sweep = absorbing_sweep(ask, _absorbed, "rows", "llso")
 
 
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``sweep`` repeated in one compiled loop (``swarm_kernel.level_terrain_run``) until
+    ``iterations`` more generations are done or ``evaluations`` more learners are priced:
+    the same numbers, draws and state as that many ``sweep`` calls (tested). None where
+    ``sweep`` declines or without the generator's words."""
+    name, args = row_kernel
+    n = state.X.shape[0]
+    # a generation prices at least N - N // min(S) learners (the fewest: LS the largest)
+    count = iterations_left(iterations, evaluations, n - n // min(params.level_pool))
+    found = stream(rng)
+    if name != "terrain" or not state.initialised or count < 1 or found is None:
+        return None
+    from uavbench.algorithms.swarm_kernel import level_terrain_run  # numba loads only here
+
+    settings = (float(params.selection_pressure), float(params.phi),
+                float(params.inertia_damping), bool(params.harmonised))
+    (X, V, fitness, records, best_x, best_f, w, nl, done, finite, costs, rows,
+     bests) = level_terrain_run(state.X, state.V, state.fitness,
+                                np.array(state.records, dtype=np.float64),
+                                np.array(state.best_x, dtype=np.float64), float(state.best_f),
+                                float(state.w), settings,
+                                np.array(params.level_pool, dtype=np.int64), state.lower,
+                                state.upper, args, *found, count,
+                                -1 if evaluations is None else int(evaluations))
+    if not finite:
+        raise ValueError("llso sweep: the moved rows hold non-finite values (NaN or inf)")
+    state = evolve(state, X=X, V=V, fitness=fitness, records=records, best_x=best_x,
+                   best_f=float(best_f), w=w, iteration=state.iteration + done,
+                   levels=int(nl) if done else state.levels)
+    return state, costs, rows, bests
+
+
 ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep)
+                      sweep=sweep, sweeps=sweeps)

@@ -26,11 +26,12 @@ compiled cost and absorbed in one pass (tests/test_swarm_sweeps.py).
 from __future__ import annotations
 
 import numpy as np
+from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
 from uavbench.algorithms.numpy_float import np_clip, vector_sum
 from uavbench.algorithms.pso_kernel import first_least
-from uavbench.algorithms.uniform import _fill_words, below, shuffle_kernel
+from uavbench.algorithms.uniform import _fill_words, below, next_double, shuffle_kernel
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
 
@@ -318,3 +319,80 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
         bests[t] = best_f
         w = w * damping
     return X, V, fitness, first, second, best_x, best_f, w, iterations, True, costs, bests
+
+
+def numpy_exp(x: np.ndarray) -> np.ndarray:
+    """numpy's exp, for ``level_terrain_run`` (through numba's objmode): a vanishing weight is
+    exactly 0."""
+    with np.errstate(under="ignore"):
+        return np.exp(x)
+
+
+@njit(cache=True)
+def relative_improvement(previous, current):
+    """``llso.relative_improvement``: r_k = |F_prev - f*| / |F_prev| (docs/fidelity.md §L6)."""
+    if not np.isfinite(previous):
+        return 1.0 if np.isfinite(current) else 0.0
+    if abs(previous) < 1e-100:
+        return 1.0
+    return abs(previous - current) / abs(previous)
+
+
+@njit(cache=True)
+def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, lower, upper,
+                      kernel, words, buffer, iterations, evaluations):
+    """LL-PSO generations in one loop, each ``llso.sweep``'s: NL by roulette on
+    exp(pressure r_k) (numpy's exp, called from here: numba's could round otherwise; the
+    draw 1 - U as ``choose_level``'s), the stable order of the costs, ``drawn_level_move``,
+    ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping.
+
+    Runs ``iterations`` generations, or fewer when ``evaluations`` (>= 0) rows are priced
+    first (the generation that reaches them ends the loop). ``params`` = (pressure, phi,
+    damping, harmonised). Returns (X, V, fitness, records, best_x, best_f, w, done, finite,
+    costs (all rows, in order), rows (done,), bests (done,)); ``finite`` False when a
+    learner's move was not finite (that generation not returned: the caller refuses it).
+    """
+    pressure, phi, damping, harmonised = params
+    n, dim = X.shape
+    costs, rows, bests = np.empty(iterations * n), np.empty(iterations, np.int64), \
+        np.empty(iterations)
+    priced, nl = 0, 0
+    for t in range(iterations):
+        # NL by roulette (docs/fidelity.md §L2, step 1)
+        shift = level_shift(records, pressure)
+        with objmode(z="float64[:]"):
+            z = numpy_exp(shift)
+        k = roulette_pick(z, 1.0 - next_double(words))
+        nl = pool[k]
+        # the levels: the stable ascending order, LS ranks each (step 2)
+        order = np.argsort(fitness, kind="mergesort")
+        size = n // nl
+        high1, high2 = np.empty(n - size, np.int64), np.empty(n - size, np.int64)
+        for j in range(n - size):  # ``llso.level_highs``
+            level = min((size + j) // size, nl - 1) + 1
+            high1[j], high2[j] = max(level - 1, 1), max(level - 2, 1)
+        # levels NL..2 learn (steps 3-4); the learners priced and absorbed
+        members, Vn, Xn = drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2,
+                                           w if harmonised else 1.0, phi, lower, upper)
+        P, J, f, finite = price_absorb(X, fitness, members, Xn, kernel)
+        if not finite:
+            return X, V, fitness, records, best_x, best_f, w, nl, t, False, costs[:priced], \
+                rows[:t], bests[:t]
+        # the best so far (strict "<"; §L7), then r_k of the chosen k (step 5, §L6)
+        previous = best_f
+        first = first_least(f)
+        if f[first] < previous:
+            best_f = f[first]
+            best_x = Xn[first].copy()
+        records = records.copy()
+        records[k] = relative_improvement(previous, best_f)
+        X, V, fitness = P, Vn, J
+        costs[priced:priced + f.shape[0]] = f
+        priced += f.shape[0]
+        rows[t], bests[t] = f.shape[0], best_f
+        w = w * damping
+        if 0 <= evaluations <= priced:
+            return X, V, fitness, records, best_x, best_f, w, nl, t + 1, True, \
+                costs[:priced], rows[:t + 1], bests[:t + 1]
+    return X, V, fitness, records, best_x, best_f, w, nl, iterations, True, costs[:priced], \
+        rows, bests

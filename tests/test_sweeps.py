@@ -21,7 +21,8 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO, DE, TPCSO = (ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso"))
+PSO, FWLPSO, SPSO, DE, TPCSO, LLSO = (ALGORITHMS[k]
+                                     for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -40,8 +41,12 @@ CASES += [("cartesian", TPCSO, TPCSO.Params(population_size=40, iterations=6)),
                                             phase2_exemplar="other_best")),
           ("cartesian", TPCSO, TPCSO.Params(population_size=30, iterations=6, harmonised=True,
                                             phase2_exemplar="top_q_mean", top_q=3))]
+CASES += [("cartesian", LLSO, LLSO.Params(population_size=40, level_pool=(2, 4, 5))),
+          ("spherical", LLSO, LLSO.Params(population_size=48, level_pool=(3, 6, 8, 12),
+                                           harmonised=True, phi=0.2))]
 FIELDS = {"de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
-          "tpcso": ("X", "V", "fitness", "best_x")}
+          "tpcso": ("X", "V", "fitness", "best_x"),
+          "llso": ("X", "V", "fitness", "records", "best_x")}
 
 
 def _problem(cost: str, encoding: str, name: str = "e1"):
@@ -95,9 +100,10 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
         swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
         priced.append(each)
     assert np.array_equal(costs, np.concatenate(priced))
-    assert rows.tolist() == [len(each)] * 6 and bests[-1] == swept.best_f
+    assert rows.tolist() == [len(each) for each in priced] and bests[-1] == swept.best_f
     if algorithm is TPCSO:
         assert all(np.array_equal(a, b) for a, b in zip(looped.halves, swept.halves, strict=True))
+    assert getattr(looped, "levels", 0) == getattr(swept, "levels", 0)
     for field in FIELDS.get(algorithm.name, ("X", "V", "Xp", "Jp", "attractor", "best_x")):
         assert np.array_equal(getattr(looped, field), getattr(swept, field)), field
     assert (getattr(looped, "w", 0), looped.best_f, looped.iteration,
@@ -107,10 +113,10 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
     assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
 
 
-@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO])
+@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO])
 def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
-    extra = {"elite_count": 3} if algorithm is FWLPSO else {}
+    extra = {FWLPSO: {"elite_count": 3}, LLSO: {"level_pool": (2, 4)}}.get(algorithm, {})
     params = replace(algorithm.Params(), population_size=20, **extra)
     state = start(algorithm, params, problem, np.random.default_rng(0), Counter())
     other = np.random.Generator(np.random.MT19937(0))
