@@ -39,9 +39,11 @@ import numpy as np
 from uavbench.algorithms import shade_kernel
 from uavbench.algorithms.base import (
     StateBase,
+    Sweeps,
     as_bounds,
     evolve,
     first_best,
+    iterations_left,
     stable_order,
     uniform_in_box,
 )
@@ -429,3 +431,65 @@ def tell_generation_reference(state: State, U: np.ndarray, fitness: np.ndarray, 
     archive = truncate_archive(archive, state.deletion_keys, capacity)
     return evolve(state, X=X, fitness=J, archive=archive, evaluations=evaluations,
                    iteration=iteration, F=None, CR=None, deletion_keys=None)
+
+
+# ---- many generations in one compiled loop (a stored run's) ---------------------------------
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """What distinguishes jSO's generation from L-SHADE's in ``sweeps``: p (L-SHADE's fixed
+    p_best, or jSO's p_max -> p_min), the stage tables, the memory rules."""
+
+    jso: bool
+    p_best: float = 0.0
+    p_max: float = 0.0
+    p_min: float = 0.0
+    decreasing: bool = True
+    cr_floors: tuple = ()
+    f_cap: tuple = (0.0, 0.0)
+    fw_stages: tuple = ()
+    fw_late: float = 1.0
+
+
+def sweeps(state: State, rng: np.random.Generator, row_kernel: tuple[str, tuple],
+           iterations: int | None, evaluations: int | None, schedule: Schedule, *,
+           n_min: int, archive_rate: float, averaged: bool, fixed_last: bool,
+           max_evaluations: int | None, horizon: int | None) -> Sweeps | None:
+    """L-SHADE's or jSO's ``tell(ask(...))`` repeated in one compiled loop
+    (``shade_kernel.shade_terrain_run``) until ``iterations`` more generations are done or
+    ``evaluations`` more rows are priced: the same numbers, draws and state as asking and
+    telling that many generations (tested). None before the first ``tell``, for another
+    kernel than the terrain problem's, or where the draws would be numpy's
+    (``sample_parameters``, ``generation``)."""
+    name, args = row_kernel
+    count = iterations_left(iterations, evaluations, n_min)  # a generation prices >= N_min
+    found = stream(rng) if compiled() else None
+    if name != "terrain" or not state.initialised or count < 1 or found is None:
+        return None
+    settings = (int(state.n_init), int(n_min), float(archive_rate), bool(averaged),
+                state.memory_f.shape[0] - 1 if fixed_last else state.memory_f.shape[0],
+                int(max_evaluations or 0), int(horizon or 0), schedule.jso,
+                float(schedule.p_best), float(schedule.p_max), float(schedule.p_min),
+                schedule.decreasing, _table(schedule.cr_floors),
+                np.array(schedule.f_cap, dtype=np.float64), _table(schedule.fw_stages),
+                float(schedule.fw_late), SCALE_SPREAD, CROSS_SPREAD)
+    (X, fitness, archive, M_F, M_CR, terminal, slot, nfe, best_x, best_f, done, finite, costs,
+     rows, bests) = shade_kernel.shade_terrain_run(
+        state.X, state.fitness, state.archive, state.memory_f, state.memory_cr,
+        state.cr_terminal, int(state.slot), int(state.evaluations), int(state.iteration),
+        np.array(state.best_x, dtype=np.float64), float(state.best_f), state.lower,
+        state.upper, settings, args, *found, count,
+        -1 if evaluations is None else int(evaluations))
+    if not finite:
+        raise ValueError("shade sweep: a trial holds non-finite values (NaN or inf)")
+    state = evolve(state, X=X, fitness=fitness, archive=archive, memory_f=M_F, memory_cr=M_CR,
+                   cr_terminal=terminal, slot=int(slot), evaluations=int(nfe),
+                   iteration=state.iteration + done, best_x=best_x, best_f=float(best_f),
+                   F=None, CR=None, deletion_keys=None)
+    return state, costs, rows, bests
+
+
+def _table(pairs: tuple) -> np.ndarray:
+    """(stop, value) pairs as a (k, 2) float array (k may be 0)."""
+    return np.array(pairs, dtype=np.float64).reshape(-1, 2)

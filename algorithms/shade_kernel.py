@@ -15,9 +15,11 @@ import math
 import numpy as np
 
 from uavbench.algorithms.normal import cauchy, ziggurat
-from uavbench.algorithms.numpy_float import vector_sum
+from uavbench.algorithms.numpy_float import np_maximum, np_minimum, vector_sum
+from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double
 from uavbench.jit import njit
+from uavbench.problems.terrain.kernel import cost_swarm
 
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
 
@@ -249,3 +251,96 @@ def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal,
         for d in range(dim):
             A[j, d] = source[i, d]
     return P, J[rows], A, M_F, M_CR, terminal, beaten.shape[0]
+
+
+@njit(cache=True)
+def _spent(evaluations, iteration, max_evaluations, iterations):
+    """``shade.progress``: nfe / max_nfe or g / G (the larger; 0: no such horizon), at most 1."""
+    spent = -np.inf
+    if max_evaluations:
+        spent = evaluations / max_evaluations
+    if iterations:
+        spent = max(spent, iteration / iterations)
+    return min(1.0, spent)
+
+
+@njit(cache=True)
+def shade_terrain_run(X, fitness, archive, M_F, M_CR, terminal, slot, evaluations, iteration,
+                      best_x, best_f, lower, upper, settings, kernel, words, buffer,
+                      generations, budget):
+    """L-SHADE's or jSO's generations in one loop, each ``ask`` then ``tell_generation``:
+    F_i, CR_i (``sample_kernel``; jSO: the stage clamps, F_w and p by the schedules,
+    ``jso.clamp_by_stage``, ``weighted_scale``, ``p_schedule``), the trials and the keys
+    (``drawn_generation``), their costs (``kernel.cost_swarm``), then ``tell_kernel`` with
+    the LPSR size, the slot's advance and the best so far (strict "<").
+
+    ``settings`` = (n_min, archive rate, averaged, memory cycle, max_evaluations and
+    iterations (0: none), jSO, p (L-SHADE's), p_max, p_min, p decreasing, the stage tables
+    (CR floors, F cap, F_w stages, late F_w), the Cauchy and normal spreads). Runs
+    ``generations`` generations, or fewer when ``budget`` (>= 0) rows are priced first.
+    Returns (X, fitness, archive, M_F, M_CR, terminal, slot, evaluations, best_x, best_f,
+    done, finite, costs (all rows), rows (done,), bests (done,)); ``finite`` False when a
+    trial held a non-finite value (that generation not returned: the caller refuses it).
+    """
+    (n_init, n_min, archive_rate, averaged, cycle, max_evaluations, horizon, jso, p_best,
+     p_max, p_min, decreasing, cr_floors, f_cap, fw_stages, fw_late, f_spread,
+     cr_spread) = settings
+    # every row priced, in order: the loop stops within one generation past a budget
+    size = generations * X.shape[0]
+    costs = np.empty(size if budget < 0 else min(size, budget + X.shape[0]))
+    rows, bests = np.empty(generations, np.int64), np.empty(generations)
+    priced = 0
+    for t in range(generations):
+        n = X.shape[0]
+        spent = _spent(evaluations, iteration, max_evaluations, horizon)
+        # F_i and CR_i from a random memory entry each (SHADE)
+        F, CR = sample_kernel(words, buffer, M_F, M_CR, terminal, n, f_spread, cr_spread)
+        Fw, p = F, p_best
+        if jso:  # the stage clamps, F_w and p by the fraction of the run spent
+            for s in range(cr_floors.shape[0]):
+                if spent < cr_floors[s, 0]:
+                    for i in range(n):
+                        CR[i] = np_maximum(CR[i], cr_floors[s, 1])
+                    break
+            if spent < f_cap[0]:
+                for i in range(n):
+                    F[i] = np_minimum(F[i], f_cap[1])
+            factor = fw_late
+            for s in range(fw_stages.shape[0]):
+                if spent < fw_stages[s, 0]:
+                    factor = fw_stages[s, 1]
+                    break
+            Fw = factor * F
+            p = p_max - (p_max - p_min) * spent if decreasing else \
+                p_min + (p_max - p_min) * spent
+        # current-to-pbest/1/bin with the archive; the archive's deletion keys
+        count = min(max(2, int(math.floor(n * p + 0.5))), n)
+        order = np.argsort(fitness, kind="mergesort")  # the stable order
+        U, keys = drawn_generation(words, buffer, X, archive, order, count, F, Fw, CR, lower,
+                                   upper)
+        f = np.empty(n)
+        if not cost_swarm(U, f, *kernel):
+            return X, fitness, archive, M_F, M_CR, terminal, slot, evaluations, best_x, \
+                best_f, t, False, costs[:priced], rows[:t], bests[:t]
+        # selection, archive, memory and LPSR (tell_generation)
+        evaluations, iteration = evaluations + n, iteration + 1
+        n_next = max(n_min, int(math.floor(
+            n_init + (n_min - n_init) * _spent(evaluations, iteration, max_evaluations,
+                                               horizon) + 0.5)))
+        X, fitness, archive, M_F, M_CR, terminal, successes = tell_kernel(
+            X, fitness, U, f, archive, F, CR, keys, M_F, M_CR, terminal, slot, averaged,
+            n_next, archive_rate)
+        if successes:
+            slot = (slot + 1) % cycle
+        first = first_least(f)  # the best so far: strict improvement, first of ties
+        if f[first] < best_f:
+            best_f = f[first]
+            best_x = U[first].copy()
+        costs[priced:priced + n] = f
+        priced += n
+        rows[t], bests[t] = n, best_f
+        if 0 <= budget <= priced:
+            return X, fitness, archive, M_F, M_CR, terminal, slot, evaluations, best_x, \
+                best_f, t + 1, True, costs[:priced], rows[:t + 1], bests[:t + 1]
+    return X, fitness, archive, M_F, M_CR, terminal, slot, evaluations, best_x, best_f, \
+        generations, True, costs[:priced], rows, bests

@@ -1,11 +1,12 @@
-"""Many iterations in one compiled loop (``sweeps``: ``pso_kernel.sync_terrain_run``,
-``async_terrain_run``, ``de_kernel.in_place_terrain_run``) against one ``sweep`` per
-iteration and against ask/tell.
+"""Many iterations in one compiled loop (an algorithm's ``sweeps``) against one ``sweep``
+per iteration and against ask/tell.
 
 Same seed, same numbers: the whole curve, the best and its vector, the counted evaluations,
 the state the loop leaves and the generator's state after it, under iteration and
 evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start),
-SPSO's asynchronous best and DE's in-place replacement (both selections).
+SPSO's asynchronous best, DE's in-place replacement (both selections), TPCSO (every phase
+and exemplar, resplit, harmonised), LL-PSO, L-SHADE and jSO (horizons in generations and
+in evaluations).
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO, DE, TPCSO, LLSO = (ALGORITHMS[k]
-                                     for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso"))
+PSO, FWLPSO, SPSO, DE, TPCSO, LLSO, LSHADE, JSO = (
+    ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso", "lshade", "jso"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -44,7 +45,14 @@ CASES += [("cartesian", TPCSO, TPCSO.Params(population_size=40, iterations=6)),
 CASES += [("cartesian", LLSO, LLSO.Params(population_size=40, level_pool=(2, 4, 5))),
           ("spherical", LLSO, LLSO.Params(population_size=48, level_pool=(3, 6, 8, 12),
                                            harmonised=True, phi=0.2))]
-FIELDS = {"de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
+# L-SHADE and jSO: the schedules on 9 generations, or on 500 evaluations
+CASES += [("cartesian", LSHADE, LSHADE.Params(population_size=30, iterations=9)),
+          ("spherical", JSO, JSO.Params(population_size=34, iterations=9)),
+          ("spherical", JSO, JSO.Params(population_size=30, iterations=None, max_evaluations=500,
+                                        p_direction="increasing"))]
+SHADE_FIELDS = ("X", "fitness", "archive", "memory_f", "memory_cr", "cr_terminal", "best_x")
+FIELDS = {"lshade": SHADE_FIELDS, "jso": SHADE_FIELDS,
+          "de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
           "tpcso": ("X", "V", "fitness", "best_x"),
           "llso": ("X", "V", "fitness", "records", "best_x")}
 
@@ -97,13 +105,19 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
                                                   None)
     swept, priced = first, []
     for _ in range(6):
-        swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
+        if algorithm.sweep is not None:
+            swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
+        else:  # asked and told, the problem pricing
+            swept, U = algorithm.ask(params, swept, b)
+            each = problem.evaluate(U)
+            swept = algorithm.tell(params, swept, U, each)
         priced.append(each)
     assert np.array_equal(costs, np.concatenate(priced))
     assert rows.tolist() == [len(each) for each in priced] and bests[-1] == swept.best_f
     if algorithm is TPCSO:
         assert all(np.array_equal(a, b) for a, b in zip(looped.halves, swept.halves, strict=True))
-    assert getattr(looped, "levels", 0) == getattr(swept, "levels", 0)
+    for name in ("levels", "slot", "evaluations"):
+        assert getattr(looped, name, 0) == getattr(swept, name, 0), name
     for field in FIELDS.get(algorithm.name, ("X", "V", "Xp", "Jp", "attractor", "best_x")):
         assert np.array_equal(getattr(looped, field), getattr(swept, field)), field
     assert (getattr(looped, "w", 0), looped.best_f, looped.iteration,
@@ -113,10 +127,11 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
     assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
 
 
-@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO])
+@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO, LSHADE, JSO])
 def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
-    extra = {FWLPSO: {"elite_count": 3}, LLSO: {"level_pool": (2, 4)}}.get(algorithm, {})
+    extra = {FWLPSO: {"elite_count": 3}, LLSO: {"level_pool": (2, 4)}, LSHADE: {"iterations": 5},
+             JSO: {"iterations": 5}}.get(algorithm, {})
     params = replace(algorithm.Params(), population_size=20, **extra)
     state = start(algorithm, params, problem, np.random.default_rng(0), Counter())
     other = np.random.Generator(np.random.MT19937(0))
