@@ -24,17 +24,19 @@ from uavbench.algorithms import pso
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     as_bounds,
     clip_to_box,
     evolve,
     first_best,
     improve_personal_best,
+    iterations_left,
     stable_order,
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask, distinct_others, trial_vectors
-from uavbench.algorithms.normal import standard_cauchy
-from uavbench.algorithms.uniform import uniform
+from uavbench.algorithms.normal import compiled, standard_cauchy
+from uavbench.algorithms.uniform import stream, uniform
 from uavbench.checks import check_positive_int, check_range
 
 
@@ -180,5 +182,38 @@ def cauchy_step_reference(g: np.ndarray, scale: float, c: np.ndarray, lower: np.
     return clip_to_box(g + scale * (upper - lower) * c, lower, upper)[None, :]
 
 
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``tell(ask(...))``'s two pairs per iteration repeated in one compiled loop
+    (``acvdepso_kernel.terrain_run``) until ``iterations`` more iterations are done or
+    ``evaluations`` more rows are priced: the same numbers, draws and state as asking and
+    telling (tested). None mid-iteration, before the first ``tell``, for another kernel than
+    the terrain problem's, or where a draw would be numpy's."""
+    name, args = row_kernel
+    n = state.X.shape[0]
+    count = iterations_left(iterations, evaluations, n + 1)
+    found = stream(rng) if compiled() else None
+    if name != "terrain" or not state.initialised or state.cauchy_next or count < 1 or \
+            found is None:
+        return None
+    from uavbench.algorithms.acvdepso_kernel import terrain_run  # numba loads only here
+
+    settings = (float(params.cognitive), float(params.social), params.boundary == "mirror",
+                float(params.inertia_damping), float(params.de_scale),
+                float(params.de_crossover), float(params.cauchy_scale),
+                int(params.iterations))
+    X, V, Xp, Jp, best_x, best_f, w, done, finite, costs, bests = terrain_run(
+        state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy(),
+        np.array(state.best_x, dtype=np.float64), float(state.best_f), float(state.w),
+        int(state.iteration), settings, state.vmax, state.lower, state.upper, args, *found,
+        count)
+    if not finite:
+        raise ValueError("acvdepso sweep: a candidate holds non-finite values (NaN or inf)")
+    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=best_x, best_f=float(best_f), w=w,
+                   iteration=state.iteration + done, pending_V=None)
+    return state, costs.reshape(-1), np.full(done, n + 1, dtype=np.int64), bests
+
+
 ALGORITHM = Algorithm(name="acvdepso", label="ACVDEPSO (reconstructed)", Params=Params,
-                      init=init, ask=ask, tell=tell, reconstructed=True)
+                      init=init, ask=ask, tell=tell, reconstructed=True, sweeps=sweeps)

@@ -6,7 +6,7 @@ the state the loop leaves and the generator's state after it, under iteration an
 evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start),
 SPSO's asynchronous best, DE's in-place replacement (both selections), TPCSO (every phase
 and exemplar, resplit, harmonised), LL-PSO, L-SHADE and jSO (horizons in generations and
-in evaluations).
+in evaluations) and ACVDEPSO (its PSO, DE and Cauchy steps).
 """
 
 from __future__ import annotations
@@ -22,8 +22,9 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO, DE, TPCSO, LLSO, LSHADE, JSO = (
-    ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso", "lshade", "jso"))
+PSO, FWLPSO, SPSO, DE, TPCSO, LLSO, LSHADE, JSO, ACVDEPSO = (
+    ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso", "lshade", "jso",
+                            "acvdepso"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -50,6 +51,9 @@ CASES += [("cartesian", LSHADE, LSHADE.Params(population_size=30, iterations=9))
           ("spherical", JSO, JSO.Params(population_size=34, iterations=9)),
           ("spherical", JSO, JSO.Params(population_size=30, iterations=None, max_evaluations=500,
                                         p_direction="increasing"))]
+CASES += [("cartesian", ACVDEPSO, ACVDEPSO.Params(population_size=36, iterations=9)),
+          ("spherical", ACVDEPSO, ACVDEPSO.Params(population_size=31, iterations=9,
+                                                  boundary="mirror", de_crossover=0.4))]
 SHADE_FIELDS = ("X", "fitness", "archive", "memory_f", "memory_cr", "cr_terminal", "best_x")
 FIELDS = {"lshade": SHADE_FIELDS, "jso": SHADE_FIELDS,
           "de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
@@ -107,10 +111,13 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
     for _ in range(6):
         if algorithm.sweep is not None:
             swept, each = algorithm.sweep(params, swept, b, problem.row_kernel())
-        else:  # asked and told, the problem pricing
-            swept, U = algorithm.ask(params, swept, b)
-            each = problem.evaluate(U)
-            swept = algorithm.tell(params, swept, U, each)
+        else:  # asked and told until the iteration ends, the problem pricing
+            target, parts = swept.iteration + 1, []
+            while swept.iteration < target:
+                swept, U = algorithm.ask(params, swept, b)
+                parts.append(problem.evaluate(U))
+                swept = algorithm.tell(params, swept, U, parts[-1])
+            each = np.concatenate(parts)
         priced.append(each)
     assert np.array_equal(costs, np.concatenate(priced))
     assert rows.tolist() == [len(each) for each in priced] and bests[-1] == swept.best_f
@@ -127,7 +134,8 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
     assert not np.array_equal(looped.X, first.X)  # the swarm moved: the comparison is not idle
 
 
-@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO, LSHADE, JSO])
+@pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO, LSHADE, JSO,
+                                       ACVDEPSO])
 def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
     extra = {FWLPSO: {"elite_count": 3}, LLSO: {"level_pool": (2, 4)}, LSHADE: {"iterations": 5},
