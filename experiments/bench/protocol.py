@@ -6,8 +6,9 @@ Prints, in one process and one session, with the machine and the package version
    same objective and budget, one path per call as mealpy evaluates: wall-time ratio and
    the final costs of both;
 2. the same against pyswarms' GlobalBestPSO with its swarm-at-once objective;
-3. evaluations per second of every registered algorithm, and the share of the wall time
-   spent in the cost (the rest is the optimizer's own overhead);
+3. evaluations per second of every registered algorithm as the stores run it (its
+   iterations in one compiled loop where it has one) and asked and told, and the share of
+   the wall time spent in the cost (the rest is the optimizer's own work);
 4. how the cost grows with the work: K waypoints, threats, swarm size;
 5. peak resident memory of one run (a fresh process), and with ``--protocol`` the wall
    time and peak memory of the full ``table2`` protocol (8 x 4 x 50 runs) on this machine.
@@ -204,13 +205,13 @@ def cost_alone(problem, swarms: list[np.ndarray], evaluations: int) -> float:
     return (time.perf_counter() - t0) * evaluations / rows
 
 
-REPEATS = 3  # timed runs and replays per algorithm: the best of them (this VM is noisy)
+REPEATS = 5  # timed runs and replays per algorithm, in turn: the best of each (a noisy VM)
 
 
 def registry(problem, budget: Budget, data_dir: str | None) -> None:
-    print("3. every registered algorithm as the stores run it (compiled sweeps on) against the same"
-          f" run asked and told;\n  best of {REPEATS} alternated runs each, after a 2-iteration"
-          " warm-up run")
+    print("3. every registered algorithm as the stores run it (compiled loops on) against the same"
+          f" run asked and told;\n  best of {REPEATS} rounds of the two runs and the replay, after"
+          " a 2-iteration warm-up run")
     per_word, rows = draw_time(), []
     print(f"  {'algorithm':24s} {'wall s':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
           f"{'evals/s':>9s} {'in cost':>8s} {'draws':>6s} {'ceiling':>8s} {'discarded':>10s} "
@@ -226,17 +227,16 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         before = generator.bit_generator.state
         told = run(algorithm, params, recorded, budget, generator, 1000)
         words = words_between(before, generator.bit_generator.state)  # the run's draws
-        walls = {True: [], False: []}
-        for _ in range(REPEATS):
+        walls, alones = {True: [], False: []}, []
+        for _ in range(REPEATS):  # the run, asked and told, its rows alone: in turn, each round
             for sweeps in (True, False):
                 result, wall = timed(run, algorithm, params, target, budget, rng(), 1000,
                                      sweeps)
                 walls[sweeps].append(wall)
                 if sweeps:
                     swept = result
-        wall, told_wall = min(walls[True]), min(walls[False])
-        alone = min(cost_alone(target, recorded.swarms, swept.evaluations)
-                    for _ in range(REPEATS))
+            alones.append(cost_alone(target, recorded.swarms, swept.evaluations))
+        wall, told_wall, alone = min(walls[True]), min(walls[False]), min(alones)
         same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
         rows.append((algorithm.label, wall, told_wall, swept, told, alone, words, same))
         per_word = min(per_word, draw_time())  # the VM's speed moves: its best moment
@@ -247,8 +247,8 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
               f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
               f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
-    print("  ask/tell: the same run without the compiled sweeps (PSO, FWL-PSO, SPSO, DE, LL-PSO"
-          " and TPCSO have one:\n  algorithms/pso_kernel.py, de_kernel.py, swarm_kernel.py);"
+    print("  ask/tell: the same run without the compiled loops (every algorithm but GA runs its"
+          " iterations\n  in one compiled loop, its sweeps: algorithms/*_kernel.py);"
           " ratio = ask/tell wall / wall. in cost: the run's\n  evaluations priced again"
           " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
           "  wall time; the rest is the optimizer's own work. draws: the run's random numbers"
