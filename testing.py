@@ -14,7 +14,10 @@ Each rule runs the optimizer through the suite's own runner on a small box-bound
 ``ContractError`` (an ``AssertionError``) naming the broken rule. The rules, in order
 (``RULES``): interface, shapes, bounds, counted evaluations, monotone best, one iterate =
 one iteration, infeasible start, same seed same history, different seeds differ, no global
-random state, budget respected.
+random state, budget respected, and for an optimizer with the optional ``sweep`` or
+``sweeps`` (one or many whole iterations priced through a problem's compiled cost),
+compiled loops: its run on the embedded terrain E1 (spherical paths) with them is the same
+run asked and told (curve, best, evaluations, the generator's state).
 """
 
 from __future__ import annotations
@@ -32,7 +35,8 @@ from uavbench.problems.benchmarks import Sphere
 
 RULES = ("interface", "shapes", "bounds", "counted evaluations", "monotone best",
          "one iterate = one iteration", "infeasible start", "same seed same history",
-         "different seeds differ", "no global random state", "budget respected")
+         "different seeds differ", "no global random state", "budget respected",
+         "compiled loops")
 
 
 class ContractError(AssertionError):
@@ -131,6 +135,8 @@ def check_algorithm(algorithm: Algorithm, params: Any = None, *, dim: int = 5,
                                     "only")
         if "budget respected" in want:
             _check_budget(go, result)
+        if "compiled loops" in want:
+            _check_compiled_loops(algorithm, params, seed, iterations)
     finally:
         np.random.set_state(outer_np)  # noqa: NPY002 (the kit inspects the global state)
         random.setstate(outer_py)
@@ -250,6 +256,32 @@ def _check_budget(go: Callable, reference: RunResult) -> None:
     if result.evaluations >= target + per_iteration + first:
         raise ContractError("budget respected", f"a run with an evaluation budget of "
                             f"{target} went on to {result.evaluations}")
+
+
+def _check_compiled_loops(algorithm: Algorithm, params: Any, seed: int,
+                          iterations: int) -> None:
+    """With a ``sweep`` or ``sweeps``: the run through the terrain problem's compiled cost
+    (``row_kernels=True``) must be the run asked and told, over at least 40 iterations (the
+    curves of shorter runs may not have moved yet)."""
+    if getattr(algorithm, "sweep", None) is None and getattr(algorithm, "sweeps", None) is None:
+        return
+    from uavbench.problems import build_problem
+    from uavbench.problems.terrain.scenario import read_config
+
+    # E1's spherical paths: feasible ones within a few draws, so the runs search
+    terrain = build_problem({**read_config("e1"), "data_dir": None, "encoding": "spherical"})
+    results, states = [], []
+    for kernels in (False, True):
+        rng = np.random.default_rng(seed)
+        results.append(_guarded(lambda rng=rng, kernels=kernels: run(
+            algorithm, params, terrain, Budget(iterations=max(iterations, 40)), rng,
+            max_redraws=1000, row_kernels=kernels)))
+        states.append(rng.bit_generator.state)
+    told, looped = results
+    if not (_same(told, looped) and told.best_f == looped.best_f and states[0] == states[1]):
+        raise ContractError("compiled loops", "the run through the problem's compiled cost "
+                            "(sweep / sweeps, row_kernels=True) is not the run asked and told "
+                            "(curve, best, evaluations or the generator's draws differ)")
 
 
 def _same(a: RunResult, b: RunResult) -> bool:

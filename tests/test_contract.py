@@ -56,6 +56,16 @@ def test_the_kit_names_the_rule_a_broken_copy_breaks():
         check_algorithm(replace(algorithm, tell=tell_without_counting), _small("pso", 20),
                         max_rows_per_iteration=100)
 
+    def sweeps_without_damping(params, state, rng, row_kernel, iterations, evaluations):
+        # the compiled loop, but the inertia weight left undamped: a different run
+        done = algorithm.sweeps(replace(params, inertia_damping=1.0), state, rng, row_kernel,
+                                iterations, evaluations)
+        return done
+
+    with pytest.raises(ContractError, match=r"^\[compiled loops\]"):
+        check_algorithm(replace(algorithm, sweeps=sweeps_without_damping), _small("pso", 20),
+                        rules=["compiled loops"])
+
 
 @pytest.mark.parametrize("key", KEYS)
 def test_evaluations_match_the_budget_table(key):
