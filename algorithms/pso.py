@@ -24,6 +24,8 @@ calls the objective itself: the runner hands it the problem's kernel and checks 
 every cost the sweep returns. Speculation stays the path for every other problem. In
 synchronous mode (PSO, FWL-PSO) ``sweep`` moves, prices and updates the personal bests of
 blocks of particles in one compiled pass (``pso_kernel.sync_terrain_sweep``), the same numbers.
+``sweeps`` runs the iterations left in one compiled loop of those passes (the runner calls
+it first: ``sync_terrain_run``, ``async_terrain_run``), the same numbers and curve.
 """
 
 from __future__ import annotations
@@ -285,13 +287,13 @@ def _sweeps(params: Params, state: State, rng: np.random.Generator,
     or X_G (None)."""
     name, args = row_kernel
     n = state.X.shape[0]
-    count = iterations_left(iterations, evaluations, n)
+    count, found = iterations_left(iterations, evaluations, n), stream(rng)
     if name != "terrain" or not state.initialised or state.cursor != 0 or count < 1 or \
-            stream(rng) is None:
+            found is None:
         return None
     from uavbench.algorithms import pso_kernel  # numba loads only here
 
-    words = stream(rng)[0]
+    words = found[0]
     c = np.ascontiguousarray
     common = (float(params.inertia_damping), float(params.cognitive), float(params.social),
               c(state.vmax), c(state.lower), c(state.upper), params.boundary == "mirror", args,

@@ -160,8 +160,9 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
         [algorithm.best(state)[1]]
     sweeps = getattr(algorithm, "sweeps", None) if row_kernel is not None else None
     while not _spent(budget, state.iteration, evaluations[-1]):
+        left = _left(budget.iterations, state.iteration)
         done = None if sweeps is None else sweeps(
-            params, state, rng, row_kernel, _left(budget.iterations, state.iteration),
+            params, state, rng, row_kernel, SWEEP_CHUNK if left is None else min(left, SWEEP_CHUNK),
             _left(budget.evaluations, evaluations[-1]))
         if done is not None and len(done[2]):
             # several iterations in one compiled loop: every cost checked and counted here,
@@ -203,6 +204,9 @@ def check_best(problem: Problem, best_x: np.ndarray, best_f: float) -> None:
     if not same:
         raise ValueError(f"run: the stored best_x costs {again!r}, not the reported best_f "
                          f"{best_f!r} (the algorithm's best and its cost disagree)")
+
+
+SWEEP_CHUNK = 256  # iterations per ``sweeps`` call at most: its array of costs stays small
 
 
 def _left(limit: int | None, used: int) -> int | None:

@@ -154,3 +154,21 @@ def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     runs = [run(algorithm, params, problem, budget, np.random.Generator(np.random.MT19937(3)),
                 row_kernels=kernels) for kernels in (True, False)]
     assert runs[0].curve.equals(runs[1].curve)
+
+
+def test_long_runs_loop_in_chunks_with_the_same_numbers(monkeypatch):
+    # the runner asks for at most SWEEP_CHUNK iterations a call (the loop's costs array)
+    from uavbench.experiments import runner
+
+    problem, params = _problem("spso", "spherical"), DE.Params(population_size=24)
+    whole, _ = _run(DE, params, problem, Budget(iterations=11), 3)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[4])
+        return DE.sweeps(*args)
+
+    monkeypatch.setattr(runner, "SWEEP_CHUNK", 4)
+    chunked, _ = _run(replace(DE, sweeps=counted), params, problem, Budget(iterations=11), 3)
+    assert calls == [4, 4, 3]
+    assert chunked.curve.equals(whole.curve) and np.array_equal(chunked.best_x, whole.best_x)
