@@ -43,6 +43,13 @@ def test_a_failed_write_leaves_nothing_that_counts(tmp_path):
     assert not target.exists() and list(target.parent.iterdir()) == []
 
 
+def _finished(runs: Path) -> int:
+    """Run directories that count as done (``store.is_done``). Not every directory holding a
+    summary.json: a run being written has one in its temporary directory (``.tmp-...``,
+    which pathlib's glob matches) until it is renamed into place."""
+    return sum(store.is_done(d) for d in runs.glob("*") if not d.name.startswith("."))
+
+
 def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     args = [*GRID, "sweep.seeds={start:0,stop:6}", "experiment_name=resume", "n_jobs=1",
             "progress=false"]
@@ -50,11 +57,11 @@ def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     runs = tmp_path / "cut" / "resume" / "runs"
     cut = _cli("uavbench.experiments.sweep", *args, f"results_dir={tmp_path / 'cut'}")
     deadline = time.time() + 300
-    while time.time() < deadline and len(list(runs.glob("*/summary.json"))) < 5:
+    while time.time() < deadline and _finished(runs) < 5:
         time.sleep(0.05)
     os.kill(cut.pid, signal.SIGKILL)
     cut.wait()
-    done_before = len(list(runs.glob("*/summary.json")))
+    done_before = _finished(runs)
     assert 5 <= done_before < 24, "the sweep must be cut in the middle"
     resumed = _cli("uavbench.experiments.sweep", *args, f"results_dir={tmp_path / 'cut'}")
     out, err = resumed.communicate(timeout=300)
