@@ -14,7 +14,7 @@ import numpy as np
 from uavbench.algorithms.de_kernel import mask_kernel, skip_taken, trial_kernel
 from uavbench.algorithms.normal import cauchy
 from uavbench.algorithms.numpy_float import np_clip
-from uavbench.algorithms.pso_kernel import _move
+from uavbench.algorithms.pso_kernel import move_kernel
 from uavbench.algorithms.uniform import _fill_words, below
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
@@ -54,12 +54,12 @@ def cauchy_kernel(g, scale, c, lower, upper):
 @njit(cache=True)
 def terrain_run(X, V, Xp, Jp, best_x, best_f, w, completed, params, vmax, lower, upper,
                 kernel, words, buffer, iterations):
-    """``iterations`` ACVDEPSO iterations in one loop, in place, each ``ask``/``tell``'s two
-    pairs: the population move (odd t: ``pso.move`` with R1, R2 drawn as one fill; even t:
-    DE/rand/1/bin on the personal bests, the donors, the crossover's U and j_rand drawn as
-    ``de.distinct_others`` and ``binomial_mask`` draw them), its costs and ``improve_kernel``'s
-    update, g; then the Cauchy step on g (its D variates drawn here), its cost, g, and the
-    inertia damping.
+    """``iterations`` ACVDEPSO iterations in one loop, each ``ask``/``tell``'s two pairs: the
+    population move (odd t: ``pso_kernel.move_kernel`` with R1, R2 drawn as one fill; even
+    t: DE/rand/1/bin on the personal bests, the donors, the crossover's U and j_rand drawn
+    as ``de.distinct_others`` and ``binomial_mask`` draw them), its costs and
+    ``improve_kernel``'s update, g; then the Cauchy step on g (its D variates drawn here),
+    its cost, g, and the inertia damping.
 
     ``params`` = (c1, c2, mirror, damping, F, CR, lambda_0, T_m); ``completed`` the
     iterations done before. Returns (X, V, Xp, Jp, best_x, best_f, w, done, finite, costs
@@ -71,43 +71,31 @@ def terrain_run(X, V, Xp, Jp, best_x, best_f, w, completed, params, vmax, lower,
     costs, bests = np.empty((iterations, n + 1)), np.empty(iterations)
     R = np.empty((2, n, dim))
     scale = np.full((n, dim), de_scale)
-    U, rand, draws = np.empty((n, dim)), np.empty((n, dim)), np.empty((n, 3), np.int64)
+    rand, draws = np.empty((n, dim)), np.empty((n, 3), np.int64)
     jrand, step = np.empty(n, np.int64), np.empty((1, dim))
     c = np.empty(dim)
     for t in range(iterations):
         turn = completed + t + 1  # the iteration in progress, 1-based
+        de_move = turn % 2 == 0
         f = costs[t]
-        if turn % 2 == 1:  # the canonical PSO move, eqs. (15)-(18), from g
+        if not de_move:  # the canonical PSO move, eqs. (15)-(18), from g
             _fill_words(R.reshape(-1), words)
-            for i in range(n):
-                for d in range(dim):
-                    V[i, d], U[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R[0, i, d],
-                                             R[1, i, d], best_x[d], w, c1, c2, vmax[d],
-                                             lower[d], upper[d], mirror)
+            V, U = move_kernel(X, V, Xp, R[0], R[1], best_x, w, c1, c2, vmax, lower, upper,
+                               mirror)
         else:  # DE/rand/1/bin on the personal bests, clipped
             for j in range(3):  # de.distinct_others: column j from the n - 1 - j left
                 for i in range(n):
                     draws[i, j] = below(words, buffer, n - 1 - j)
-            donors = skip_taken(draws)
             _fill_words(rand.reshape(-1), words)
             for i in range(n):
                 jrand[i] = below(words, buffer, dim)
-            U[:, :] = trial_kernel(Xp, 0, n, donors, scale, mask_kernel(rand, de_crossover,
-                                                                        jrand), lower, upper)
+            U = trial_kernel(Xp, 0, n, skip_taken(draws), scale,
+                             mask_kernel(rand, de_crossover, jrand), lower, upper)
         if not cost_swarm(U, f[:n], *kernel):
             return X, V, Xp, Jp, best_x, best_f, w, t, False, costs[:t], bests[:t]
         # personal bests, eq. (19); the DE move's accepted trials are positions too
-        first = 0
-        for i in range(n):
-            if f[i] < Jp[i]:
-                Jp[i] = f[i]
-                Xp[i, :] = U[i, :]
-                if turn % 2 == 0:
-                    X[i, :] = U[i, :]
-            if Jp[i] < Jp[first]:
-                first = i
-        if turn % 2 == 1:
-            X[:, :] = U
+        X_new, Xp, Jp, first = improve_kernel(X, U, Xp, Jp, f[:n], de_move)
+        X = X_new if de_move else U
         if Jp[first] < best_f:  # g: the best personal best if strictly better (eqs. 11a, 12)
             best_f = Jp[first]
             best_x = Xp[first].copy()

@@ -348,9 +348,10 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
 
     Runs ``iterations`` generations, or fewer when ``evaluations`` (>= 0) rows are priced
     first (the generation that reaches them ends the loop). ``params`` = (pressure, phi,
-    damping, harmonised). Returns (X, V, fitness, records, best_x, best_f, w, done, finite,
-    costs (all rows, in order), rows (done,), bests (done,)); ``finite`` False when a
-    learner's move was not finite (that generation not returned: the caller refuses it).
+    damping, harmonised); ``records`` is updated in place. Returns (X, V, fitness, records,
+    best_x, best_f, w, nl, done, finite, costs (all rows, in order), rows (done,), bests
+    (done,)), ``nl`` the last NL; ``finite`` False when a learner's move was not finite
+    (that generation not returned: the caller refuses it).
     """
     pressure, phi, damping, harmonised = params
     n, dim = X.shape
@@ -384,7 +385,6 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
         if f[first] < previous:
             best_f = f[first]
             best_x = Xn[first].copy()
-        records = records.copy()
         records[k] = relative_improvement(previous, best_f)
         X, V, fitness = P, Vn, J
         costs[priced:priced + f.shape[0]] = f
