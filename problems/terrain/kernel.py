@@ -78,41 +78,47 @@ def _tan_below(limit_deg: float) -> float:
 
 
 @njit(cache=True)
-def _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out) -> bool:
-    """Fill the per-path scratch arrays; return False if a point is off the map."""
+def _segments(x, y, z, H, first, work) -> None:
+    """Fill the scratch arrays (``scratch``) of paths ``first``.. (the rows of x, y, z).
+
+    One call for all the rows a kernel prices: a helper called once per row, with the
+    scratch arrays as arguments, would count references to each of them on every call
+    (numba's atomic increments, about a sixth of a row's time)."""
+    a, dx, dy, da, nxy, k_in, k_out, on_map = work
     n_pts = x.shape[1]
     n_seg = n_pts - 1
-    on_map = True
-    # absolute altitude a = z + ground(x, y) (docs/fidelity.md §P4)
-    for p in range(n_pts):
-        g, ok = _ground(H, x[n, p], y[n, p])
-        on_map = on_map and ok
-        a[p] = z[n, p] + g
-    # segment vectors, their xy norms, nearest non-zero projection before each (MyCost.m)
-    last = 0
-    for k in range(n_seg):
-        dx[k] = x[n, k + 1] - x[n, k]
-        dy[k] = y[n, k + 1] - y[n, k]
-        da[k] = a[k + 1] - a[k]
-        nxy[k] = math.sqrt(dx[k] * dx[k] + dy[k] * dy[k])
-        if dx[k] != 0.0 or dy[k] != 0.0:
-            last = k
-        k_in[k] = last
-    # ... and after each (the last segment if none)
-    nxt = n_seg - 1
-    for k in range(n_seg - 1, -1, -1):
-        if dx[k] != 0.0 or dy[k] != 0.0:
-            nxt = k
-        k_out[k] = nxt
-    return on_map
+    for n in range(first, x.shape[0]):
+        # absolute altitude a = z + ground(x, y) (docs/fidelity.md §P4)
+        inside = True
+        for p in range(n_pts):
+            g, ok = _ground(H, x[n, p], y[n, p])
+            inside = inside and ok
+            a[n, p] = z[n, p] + g
+        on_map[n] = inside
+        # segment vectors, their xy norms, nearest non-zero projection before each (MyCost.m)
+        last = 0
+        for k in range(n_seg):
+            dx[n, k] = x[n, k + 1] - x[n, k]
+            dy[n, k] = y[n, k + 1] - y[n, k]
+            da[n, k] = a[n, k + 1] - a[n, k]
+            nxy[n, k] = math.sqrt(dx[n, k] * dx[n, k] + dy[n, k] * dy[n, k])
+            if dx[n, k] != 0.0 or dy[n, k] != 0.0:
+                last = k
+            k_in[n, k] = last
+        # ... and after each (the last segment if none)
+        nxt = n_seg - 1
+        for k in range(n_seg - 1, -1, -1):
+            if dx[n, k] != 0.0 or dy[n, k] != 0.0:
+                nxt = k
+            k_out[n, k] = nxt
 
 
-@njit(cache=True)
-def _length(dx, dy, da) -> float:
-    """J1 = F_tr (eq. 25): the 3-D length."""
+@njit(cache=True, inline="always")
+def _length(dx, dy, da, n) -> float:
+    """J1 = F_tr (eq. 25): the 3-D length of path n (its row of the scratch arrays)."""
     total = 0.0
-    for k in range(dx.shape[0]):
-        total += math.sqrt(dx[k] * dx[k] + dy[k] * dy[k] + da[k] * da[k])
+    for k in range(dx.shape[1]):
+        total += math.sqrt(dx[n, k] * dx[n, k] + dy[n, k] * dy[n, k] + da[n, k] * da[n, k])
     return total
 
 
@@ -133,12 +139,15 @@ def weighted_sum(w1: float, t1: float, w2: float, t2: float, w3: float, t3: floa
 
 
 @njit(cache=True)
-def scratch(n_pts: int) -> tuple:
-    """The per-path work arrays of the kernels, for K + 2 = ``n_pts`` points: allocated once
-    per swarm (or once per compiled optimizer loop), reused for every path."""
+def scratch(n_paths: int, n_pts: int) -> tuple:
+    """The work arrays of the kernels for ``n_paths`` paths of K + 2 = ``n_pts`` points,
+    one row a path (``_segments``): allocated once per swarm (or once per compiled
+    optimizer loop for a block of rows), reused."""
     n_seg = n_pts - 1
-    return (np.empty(n_pts), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg), np.empty(n_seg),
-            np.empty(n_seg, np.int64), np.empty(n_seg, np.int64))
+    return (np.empty((n_paths, n_pts)), np.empty((n_paths, n_seg)), np.empty((n_paths, n_seg)),
+            np.empty((n_paths, n_seg)), np.empty((n_paths, n_seg)),
+            np.empty((n_paths, n_seg), np.int64), np.empty((n_paths, n_seg), np.int64),
+            np.empty(n_paths, np.bool_))
 
 
 @njit(cache=True)
@@ -147,7 +156,7 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
     """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4."""
     spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
               drone_size, danger_dist, turning_max, climb_max, _tan_below(turning_max),
-              _tan_below(climb_max), full, out, scratch(x.shape[1]))
+              _tan_below(climb_max), full, out, scratch(x.shape[0], x.shape[1]))
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
@@ -163,17 +172,17 @@ def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
     stop_j2 = w_threat != 0.0 and not full  # an infinite J2 settles the cost
-    a, dx, dy, da, nxy, k_in, k_out = work
+    _, dx, dy, da, nxy, k_in, k_out, on_map = work
+    _segments(x, y, z, H, first, work)  # every row's segments first
     for n in range(first, n_paths):
         j1 = j2 = j3 = j4 = 0.0
-        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
         # J3, altitude over the waypoints: inf below ground (or off the map), else |z - mid|
         for p in range(1, n_pts - 1):
             if z[n, p] < 0.0:
                 j3 = INF
             else:
                 j3 += abs(z[n, p] - mid)
-        if not on_map:
+        if not on_map[n]:
             j3 = INF
         if j3 == INF and w_altitude != 0.0 and not full:
             out[n, 0] = INF
@@ -186,7 +195,7 @@ def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w
             for k in range(n_seg):
                 if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], reach):
                     continue  # surely D > R + s + d: adds 0
-                dist = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k])
+                dist = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[n, k])
                 if dist > far:
                     continue
                 if dist < near:
@@ -201,18 +210,18 @@ def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w
             out[n, 0] = INF
             continue
         # J1, length
-        j1 = _length(dx, dy, da)
+        j1 = _length(dx, dy, da, n)
         # J4, smoothness in degrees at the interior points 1..K
         for i in range(1, n_pts - 1):
-            ki, ko = k_in[i - 1], k_out[i]
-            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            ki, ko = k_in[n, i - 1], k_out[n, i]
+            ux, uy, vx, vy = dx[n, ki], dy[n, ki], dx[n, ko], dy[n, ko]
             cross = abs(ux * vy - uy * vx)
             dot = ux * vx + uy * vy
             if not (dot > 0.0 and cross < dot * tan_turn):  # else surely below the threshold
                 turning = math.atan2(cross, dot) * RAD2DEG
                 if turning > turning_max:
                     j4 += turning
-            nu, nv, a_in, a_out = nxy[ki], nxy[ko], da[i - 1], da[i]
+            nu, nv, a_in, a_out = nxy[n, ki], nxy[n, ko], da[n, i - 1], da[n, i]
             cross = abs(nu * a_out - a_in * nv)  # angle between (|u|, da_in) and (|v|, da_out)
             dot = nu * nv + a_in * a_out
             if not (dot > 0.0 and cross < dot * tan_climb):
@@ -232,7 +241,7 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
                  drone_radius, beta_turn, beta_climb, full, out):
     """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm."""
     paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
-               drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[1]))
+               drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[0], x.shape[1]))
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
@@ -245,10 +254,10 @@ def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, 
     n_seg = n_pts - 1
     n_thr = threats.shape[0]
     mid = 0.5 * (zmin + zmax)
-    a, dx, dy, da, nxy, k_in, k_out = work
+    _, dx, dy, da, nxy, k_in, k_out, on_map = work
+    _segments(x, y, z, H, first, work)  # every row's segments first
     for n in range(first, n_paths):
         f_sa = f_tr = f_ac = f_sm = 0.0
-        on_map = _segments(x, y, z, H, n, a, dx, dy, da, nxy, k_in, k_out)
         # F_ac, eqs. (26)-(27): |h - h_bar| in [h_min, h_max], else inf
         for p in range(1, n_pts - 1):
             h = z[n, p]
@@ -256,7 +265,7 @@ def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, 
                 f_ac += abs(h - mid)
             else:
                 f_ac = INF
-        if not on_map:
+        if not on_map[n]:
             f_ac = INF
         if f_ac == INF and w_altitude != 0.0 and not full:
             out[n, 0] = INF
@@ -268,7 +277,8 @@ def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, 
                 if _clear(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1],
                           reach * SLACK + TINY):
                     continue  # surely D > r_u + r_tau
-                if _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[k]) <= reach:
+                d = _distance(cx, cy, x[n, k], y[n, k], x[n, k + 1], y[n, k + 1], nxy[n, k])
+                if d <= reach:
                     f_sa = INF
                     break
             if f_sa == INF:
@@ -277,14 +287,15 @@ def paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, 
             out[n, 0] = INF
             continue
         # F_tr, eq. (25)
-        f_tr = _length(dx, dy, da)
+        f_tr = _length(dx, dy, da, n)
         # F_sm, eq. (28): beta1 sum turning + beta2 sum |climb change|, in radians
         turn_sum = climb_sum = 0.0
         for i in range(1, n_pts - 1):
-            ki, ko = k_in[i - 1], k_out[i]
-            ux, uy, vx, vy = dx[ki], dy[ki], dx[ko], dy[ko]
+            ki, ko = k_in[n, i - 1], k_out[n, i]
+            ux, uy, vx, vy = dx[n, ki], dy[n, ki], dx[n, ko], dy[n, ko]
             turn_sum += math.atan2(abs(ux * vy - uy * vx), ux * vx + uy * vy)
-            climb_sum += abs(math.atan2(da[i], nxy[ko]) - math.atan2(da[i - 1], nxy[ki]))
+            climb_sum += abs(math.atan2(da[n, i], nxy[n, ko])
+                             - math.atan2(da[n, i - 1], nxy[n, ki]))
         f_sm = beta_turn * turn_sum + beta_climb * climb_sum
         out[n, 1], out[n, 2], out[n, 3], out[n, 4] = f_sa, f_tr, f_ac, f_sm
         # J_s = w1 F_sa + w2 F_tr + w3 F_ac + w4 F_sm, eq. (22)
@@ -384,7 +395,7 @@ def decode_and_price(X: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
                      azimuth_from_y: bool, variant: int, H: np.ndarray, threats: np.ndarray,
                      zmin: float, zmax: float, cp: np.ndarray) -> None:
     """The rows X (m, D) decoded into x, y, z (m, K+2), and their cost and terms in out
-    (m, 5) by the variant's kernel (``full=False``), with ``work`` (``scratch(K + 2)``):
+    (m, 5) by the variant's kernel (``full=False``), with ``work`` (``scratch(BLOCK, K + 2)``):
     nothing is allocated. The same steps as ``TerrainProblem.evaluate`` (each row priced
     alone); ``cp`` holds the variant's four weights and then its other parameters, in the
     kernels' argument order (spso: then the two no-arctangent thresholds, computed once by
@@ -447,11 +458,11 @@ def price_rows(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray, z
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
 def block_scratch(dim: int) -> tuple:
-    """The path arrays x, y, z (BLOCK, K+2), out (BLOCK, 5) and ``scratch(K + 2)`` of
+    """The path arrays x, y, z (BLOCK, K+2), out (BLOCK, 5) and ``scratch(BLOCK, K + 2)`` of
     ``price_rows`` for candidates of ``dim`` = 3K coordinates."""
     k2 = dim // 3 + 2
     return (np.empty((BLOCK, k2)), np.empty((BLOCK, k2)), np.empty((BLOCK, k2)),
-            np.zeros((BLOCK, 5)), scratch(k2))
+            np.zeros((BLOCK, 5)), scratch(BLOCK, k2))
 
 
 @njit(cache=True)
