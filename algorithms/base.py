@@ -118,10 +118,11 @@ def iterations_left(iterations: int | None, evaluations: int | None, rows: int) 
 
 def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
                    n: int) -> np.ndarray:
-    """Eq. (7)/(8): 1_N (U - L) o R + 1_N L, with R ~ U[0, 1)^(n x D) (``rng.random``'s)."""
-    from uavbench.algorithms.uniform import uniform  # numba loads on first use
+    """Eq. (7)/(8): 1_N (U - L) o R + 1_N L, with R ~ U[0, 1)^(n x D) (``rng.random``'s),
+    as numpy computes ``lower + (upper - lower) * R`` (``uniform.uniform_box``: one pass)."""
+    from uavbench.algorithms.uniform import uniform_box  # numba loads on first use
 
-    return lower + (upper - lower) * uniform(rng, (n, lower.shape[0]))
+    return uniform_box(rng, lower, upper, n)
 
 
 def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

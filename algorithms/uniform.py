@@ -398,6 +398,37 @@ def uniform(rng: np.random.Generator, shape: int | tuple[int, ...]) -> np.ndarra
     return out
 
 
+@njit(cache=True)
+def _box_words(out, lower, upper, words):
+    """out (n, D) = lower + (upper - lower) * U, U the stream's next n D doubles in row
+    order: numpy's three operations on each element, in its order, in one pass."""
+    _fill_words(out.reshape(-1), words)
+    n, dim = out.shape
+    span = np.empty(dim)
+    for d in range(dim):
+        span[d] = upper[d] - lower[d]
+    for i in range(n):
+        for d in range(dim):
+            out[i, d] = lower[d] + span[d] * out[i, d]
+
+
+def uniform_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
+                n: int) -> np.ndarray:
+    """``lower + (upper - lower) * rng.random((n, D))`` for float64 (D,) bounds: the same
+    array and generator state, drawn and scaled in one compiled pass for PCG64 (numpy's
+    two passes and their temporaries cost about as much as the draws: 20 against 16 us
+    for 500 x 30 on the 2-core VM)."""
+    dim = lower.shape[0]
+    words = _state_words(rng.bit_generator) if type(rng.bit_generator) is np.random.PCG64 \
+        and n * dim >= SMALL else None
+    if words is None or lower.dtype != np.float64 or upper.dtype != np.float64 or \
+            lower.ndim != 1 or upper.shape != lower.shape:
+        return lower + (upper - lower) * uniform(rng, (n, dim))
+    out = np.empty((n, dim))
+    _box_words(out, np.ascontiguousarray(lower), np.ascontiguousarray(upper), words)
+    return out
+
+
 def words_between(before: dict, after: dict) -> int:
     """How many 64-bit outputs numpy's PCG64 drew between two of its ``state`` dicts (the
     stream's distance, O(128)): the least d with s_after = a^d s_before + c (a^(d-1) + ...

@@ -13,6 +13,7 @@ from uavbench.algorithms.uniform import (
     permutation,
     stream,
     uniform,
+    uniform_box,
     words_between,
 )
 
@@ -55,6 +56,34 @@ def test_uniform_between_is_numpys_uniform(low, high):
         assert np.array_equal(uniform_between(ours, low, high, shape),
                               numpy.uniform(low, high, shape))
     assert ours.bit_generator.state == numpy.bit_generator.state
+
+
+@pytest.mark.parametrize("n", [1, 68, 69, 500, 2001])
+@pytest.mark.parametrize("seed", [0, 5])
+def test_uniform_box_is_numpys_scaled_draw_with_the_same_state(seed, n):
+    rng = np.random.default_rng(seed)
+    lower = rng.uniform(-50, 50, 30)
+    upper = lower + rng.uniform(0, 80, 30)
+    upper[3], lower[7], upper[7], lower[9], upper[9] = lower[3], -0.0, 0.0, -2.5, -0.0
+    ours, numpy = np.random.default_rng(seed + 9), np.random.default_rng(seed + 9)
+    for low, high in ((lower, upper), (-upper, -lower)):
+        x = uniform_box(ours, low, high, n)
+        y = low + (high - low) * numpy.random((n, 30))
+        assert x.shape == (n, 30) and x.dtype == np.float64
+        assert np.array_equal(x, y) and np.array_equal(np.signbit(x), np.signbit(y))
+    assert ours.bit_generator.state == numpy.bit_generator.state
+
+
+def test_uniform_box_takes_numpy_for_other_generators_and_dtypes():
+    lower, upper = np.zeros(30), np.arange(1.0, 31.0)
+    ours = np.random.Generator(np.random.MT19937(4))
+    numpy = np.random.Generator(np.random.MT19937(4))
+    assert np.array_equal(uniform_box(ours, lower, upper, 200),
+                          lower + (upper - lower) * numpy.random((200, 30)))
+    low32, high32 = lower.astype(np.float32), upper.astype(np.float32)
+    ours, numpy = np.random.default_rng(2), np.random.default_rng(2)
+    x = uniform_box(ours, low32, high32, 200)
+    assert np.array_equal(x, low32 + (high32 - low32) * numpy.random((200, 30)))
 
 
 def test_the_state_is_read_in_place_for_numpys_pcg64():
