@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavbench.algorithms.numpy_float import np_clip
+from uavbench.algorithms.numpy_float import copy_row, np_clip
 from uavbench.algorithms.uniform import _fill_words, below
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 
 @njit(cache=True, inline="always")
-def _trial_row(X, i, donors, scale, cross, lower, upper, u):
-    """u = target i's trial against X (``de.trial_vectors_reference``' operations); False if
-    a coordinate is not finite."""
+def _trial_row(X, i, donors, scale, cross, lower, upper, U, row):
+    """U[row] = target i's trial against X (``de.trial_vectors_reference``' operations);
+    False if a coordinate is not finite."""
     a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
     finite = True
     for d in range(X.shape[1]):
@@ -27,8 +27,8 @@ def _trial_row(X, i, donors, scale, cross, lower, upper, u):
         # lower), upper): numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
         y = np_clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
         # binomial crossover with the target
-        u[d] = y if cross[i, d] else X[i, d]
-        finite = finite and np.isfinite(u[d])
+        U[row, d] = y if cross[i, d] else X[i, d]
+        finite = finite and np.isfinite(U[row, d])
     return finite
 
 
@@ -37,7 +37,7 @@ def trial_kernel(X, start, stop, donors, scale, cross, lower, upper):
     """Trials of targets start..stop-1: y = x_a + beta o (x_b - x_c), clipped; binomial mix."""
     U = np.empty((stop - start, X.shape[1]))
     for i in range(start, stop):
-        _trial_row(X, i, donors, scale, cross, lower, upper, U[i - start])
+        _trial_row(X, i, donors, scale, cross, lower, upper, U, i - start)
     return U
 
 
@@ -93,7 +93,7 @@ def settle_kernel(P, J, U, f_trials, start, donors, in_place, strict):
     first = 0
     for i in range(kept):
         if accept[i]:
-            P[start + i, :] = U[i, :]
+            copy_row(P, start + i, U, i)
             J[start + i] = f_trials[i]
         if f_trials[i] < f_trials[first]:
             first = i
@@ -169,7 +169,7 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
             for k in range(3):
                 deferred[j] = deferred[j] or (donors[t, k] >= b and donors[t, k] < t)
             if not deferred[j]:
-                if not _trial_row(X, t, donors, scale, cross, lower, upper, U[rows]):
+                if not _trial_row(X, t, donors, scale, cross, lower, upper, U, rows):
                     return costs, best_f, False
                 rows += 1
         # ... priced together
@@ -184,11 +184,11 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
                 ready -= 1
                 costs[b + j] = costs[b + ready]
                 if ready != j:
-                    U[j, :] = U[ready, :]
+                    copy_row(U, j, U, ready)
         for j in range(m):
             t = b + j
             if deferred[j]:  # a donor of this block may have been replaced: build it now
-                if not _trial_row(X, t, donors, scale, cross, lower, upper, U[j]):
+                if not _trial_row(X, t, donors, scale, cross, lower, upper, U, j):
                     return costs, best_f, False
                 price_rows(U[j:j + 1], costs[t:t + 1], x[:1], y[:1], z[:1], out[:1], work,
                            spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
@@ -196,7 +196,7 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
             f = costs[t]
             # greedy selection, in place
             if f < J[t] or (not strict and f <= J[t]):
-                X[t, :] = U[j, :]
+                copy_row(X, t, U, j)
                 J[t] = f
             # the best solution, strict "<"
             if f < best_f:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavbench.algorithms.numpy_float import vector_sum
+from uavbench.algorithms.numpy_float import copy_row, vector_sum
 from uavbench.jit import njit
 
 
@@ -172,7 +172,7 @@ def elite_median(Jp, Xp, count, finite_only, iterations, tol, start, from_start)
         order = order[:kept]
     P = np.empty((order.size, Xp.shape[1]))
     for j in range(order.size):
-        P[j, :] = Xp[order[j], :]
+        copy_row(P, j, Xp, order[j])
     eta = np.ones(order.size)
     F = start.copy() if from_start else centroid(P, eta)
     hit = weiszfeld(P, eta, F, iterations, tol)

@@ -101,3 +101,12 @@ def np_clip(x: float, lo: float, hi: float) -> float:
     ``np_minimum``), as selects the compiler can vectorise."""
     y = x if (x != x) | (lo < x) else lo
     return y if (y != y) | (y < hi) else hi
+
+
+@njit(cache=True, inline="always")
+def copy_row(dst, i, src, j):
+    """``dst[i, :] = src[j, :]`` without the two row views that numpy's form makes numba
+    build in a loop (each view counts a reference twice, atomically: 500 rows of 30 copied
+    3.3 against 10.6 us on the 2-core VM)."""
+    for d in range(dst.shape[1]):
+        dst[i, d] = src[j, d]

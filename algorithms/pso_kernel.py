@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from uavbench.algorithms.fermat_weber_kernel import elite_median
-from uavbench.algorithms.numpy_float import np_clip
+from uavbench.algorithms.numpy_float import copy_row, np_clip
 from uavbench.algorithms.uniform import _fill_words
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import (
@@ -95,13 +95,14 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
             last = min(stop, m - 1)
             for j in range(r, last + 1):  # the particles' turns, in order
                 i = b + j
-                X[i, :], V[i, :] = Xb[j, :], Vb[j, :]
+                copy_row(X, i, Xb, j)
+                copy_row(V, i, Vb, j)
                 f = out[j, 0]
                 fitness[i] = f
                 # personal best, eq. (19); then the global best, both strict "<"
                 if f < Jp[i]:
                     Jp[i] = f
-                    Xp[i, :] = X[i, :]
+                    copy_row(Xp, i, X, i)
                 if f < best_f:
                     best_f = f
                     attractor[:] = Xp[i, :]
@@ -153,7 +154,7 @@ def sync_terrain_step(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, u
         for i in range(b, b + m):
             if costs[i] < Jp[i]:
                 Jp[i] = costs[i]
-                Xp[i, :] = X[i, :]
+                copy_row(Xp, i, X, i)
     return True
 
 
@@ -264,8 +265,8 @@ def improve_kernel(Xp, Jp, X, J):
     for i in range(n):
         if J[i] < Jp[i]:
             Jn[i] = J[i]
-            Xn[i, :] = X[i, :]
+            copy_row(Xn, i, X, i)
         else:
             Jn[i] = Jp[i]
-            Xn[i, :] = Xp[i, :]
+            copy_row(Xn, i, Xp, i)
     return Xn, Jn

@@ -8,6 +8,7 @@ import numpy as np
 from bits import SPECIAL, same_bits
 
 from uavbench.algorithms.numpy_float import (
+    copy_row,
     np_clip,
     np_maximum,
     np_minimum,
@@ -60,3 +61,19 @@ def test_clip_matches_numpy_on_special_values() -> None:
         got = np_clip(x, lo, hi)
         assert (np.isnan(got) and np.isnan(expected) or got == expected) and \
             np.signbit(got) == np.signbit(expected), (x, lo, hi)
+
+
+def test_copy_row_is_numpys_row_assignment_and_touches_nothing_else() -> None:
+    rng = np.random.default_rng(3)
+    src = rng.standard_normal((6, 30))
+    src[2, :4] = [-0.0, np.inf, -np.inf, np.nan]
+    for i, j in ((0, 2), (5, 2), (3, 0), (4, 4)):
+        ours, numpy = rng.standard_normal((7, 30)), None
+        numpy = ours.copy()
+        copy_row(ours, i, src, j)
+        numpy[i, :] = src[j, :]
+        assert np.array_equal(ours.view(np.uint64), numpy.view(np.uint64)), (i, j)
+    inside = src.copy()  # within one array, as DE moves its block's trials
+    copy_row(inside, 1, inside, 2)
+    assert np.array_equal(inside[1].view(np.uint64), src[2].view(np.uint64))
+    assert np.array_equal(np.delete(inside, 1, 0), np.delete(src, 1, 0), equal_nan=True)
