@@ -29,6 +29,7 @@ from uavbench.problems.terrain.kernel import (
     decode_rows,
     price_rows,
     price_until,
+    rows_finite,
 )
 
 
@@ -142,10 +143,8 @@ def sync_terrain_step(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, u
                 V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
                                          attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
                                          mirror)
-        for i in range(b, b + m):  # the problem refuses non-finite candidates
-            for d in range(dim):
-                if not np.isfinite(X[i, d]):
-                    return False
+        if not rows_finite(X, b, b + m):  # the problem refuses non-finite candidates
+            return False
         # their costs
         price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work,
                    spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H,

@@ -93,3 +93,16 @@ def test_a_float32_dem_prices_as_the_float64_one(encoding):
     problem._args = args[:9] + (np.ascontiguousarray(problem.dem, dtype=np.float64),) + args[10:]
     assert np.array_equal(problem.evaluate(X), compact)
     assert np.isfinite(compact).any()  # some rows priced through every term
+
+
+def test_rows_finite_finds_any_non_finite_number_in_its_rows_only():
+    from uavbench.problems.terrain.kernel import rows_finite
+
+    X = np.arange(35.0).reshape(7, 5)
+    assert rows_finite(X, 0, 7) and rows_finite(X, 3, 3)
+    for bad in (np.nan, np.inf, -np.inf):
+        for i, d in np.ndindex(X.shape):
+            Y = X.copy()
+            Y[i, d] = bad
+            assert not rows_finite(Y, 0, 7)
+            assert rows_finite(Y, 2, 5) == (not 2 <= i < 5), (bad, i, d)
