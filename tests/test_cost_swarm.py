@@ -106,3 +106,22 @@ def test_rows_finite_finds_any_non_finite_number_in_its_rows_only():
             Y[i, d] = bad
             assert not rows_finite(Y, 0, 7)
             assert rows_finite(Y, 2, 5) == (not 2 <= i < 5), (bad, i, d)
+
+
+@pytest.mark.parametrize("cost", ["spso", "paper"])
+def test_fused_terms_price_each_row_alone_across_blocks(cost):
+    problem = build_problem({**read_config("e1"), "cost": cost})
+    lower, upper = problem.bounds
+    rng = np.random.default_rng(8)
+    centre = lower + (upper - lower) * rng.random(problem.dim)
+    X = np.clip(centre + (upper - lower) * rng.normal(0, 0.03, (2 * BLOCK + 5, problem.dim)),
+                lower, upper)
+    x, y, z = problem.paths(X)
+    args = (problem.dem, problem.scenario.threats, problem.scenario.z_bounds,
+            problem.cost_params)
+    together = fused_terms(problem.cost, x, y, z, *args, full=True)
+    length = together[:, 1 if cost == "spso" else 2]  # J1 / F_tr: computed for every row
+    assert np.isfinite(length).all() and len(np.unique(length)) == X.shape[0]
+    for i in (0, BLOCK - 1, BLOCK, 2 * BLOCK + 4):
+        alone = fused_terms(problem.cost, x[i:i + 1], y[i:i + 1], z[i:i + 1], *args, full=True)
+        assert np.array_equal(alone[0], together[i]), i

@@ -31,6 +31,7 @@ INF = np.inf
 RAD2DEG = 180.0 / math.pi
 MARGIN = 1.0 - 1.0e-9  # relative safety margin of the no-arctangent threshold test
 SLACK, TINY = 1.0 + 1.0e-9, 1.0e-9  # safety margin of the bounding-box threat test
+BLOCK = 32  # rows decoded and priced together: the block's path and work arrays stay in cache
 
 
 @njit(cache=True)
@@ -141,8 +142,8 @@ def weighted_sum(w1: float, t1: float, w2: float, t2: float, w3: float, t3: floa
 @njit(cache=True)
 def scratch(n_paths: int, n_pts: int) -> tuple:
     """The work arrays of the kernels for ``n_paths`` paths of K + 2 = ``n_pts`` points,
-    one row a path (``_segments``): allocated once per swarm (or once per compiled
-    optimizer loop for a block of rows), reused."""
+    one row a path (``_segments``): a block's (``BLOCK`` rows), allocated once per swarm
+    or once per compiled optimizer loop, reused."""
     n_seg = n_pts - 1
     return (np.empty((n_paths, n_pts)), np.empty((n_paths, n_seg)), np.empty((n_paths, n_seg)),
             np.empty((n_paths, n_seg)), np.empty((n_paths, n_seg)),
@@ -153,10 +154,16 @@ def scratch(n_paths: int, n_pts: int) -> tuple:
 @njit(cache=True)
 def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
                 drone_size, danger_dist, turning_max, climb_max, full, out):
-    """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4."""
-    spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w_smooth,
-              drone_size, danger_dist, turning_max, climb_max, _tan_below(turning_max),
-              _tan_below(climb_max), full, out, scratch(x.shape[0], x.shape[1]))
+    """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4, in blocks
+    of ``BLOCK`` paths with one set of work arrays (each path is priced alone)."""
+    n = x.shape[0]
+    work = scratch(min(n, BLOCK), x.shape[1])
+    tan_turn, tan_climb = _tan_below(turning_max), _tan_below(climb_max)
+    for b in range(0, n, BLOCK):
+        e = min(n, b + BLOCK)
+        spso_rows(x[b:e], y[b:e], z[b:e], H, threats, zmin, zmax, w_length, w_threat,
+                  w_altitude, w_smooth, drone_size, danger_dist, turning_max, climb_max,
+                  tan_turn, tan_climb, full, out[b:e], work)
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
@@ -239,9 +246,15 @@ def spso_rows(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude, w
 @njit(cache=True)
 def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
                  drone_radius, beta_turn, beta_climb, full, out):
-    """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm."""
-    paper_rows(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude, w_smooth,
-               drone_radius, beta_turn, beta_climb, full, out, scratch(x.shape[0], x.shape[1]))
+    """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm, in blocks of
+    ``BLOCK`` paths with one set of work arrays (each path is priced alone)."""
+    n = x.shape[0]
+    work = scratch(min(n, BLOCK), x.shape[1])
+    for b in range(0, n, BLOCK):
+        e = min(n, b + BLOCK)
+        paper_rows(x[b:e], y[b:e], z[b:e], H, threats, zmin, zmax, w_safety, w_travel,
+                   w_altitude, w_smooth, drone_radius, beta_turn, beta_climb, full, out[b:e],
+                   work)
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
@@ -436,9 +449,6 @@ def price_until(x: np.ndarray, y: np.ndarray, z: np.ndarray, out: np.ndarray, wo
                          cp[5], cp[6], cp[7], cp[8], cp[9], False, out, work, first, stop_below)
     return paper_rows(x, y, z, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
                       cp[5], cp[6], False, out, work, first, stop_below)
-
-
-BLOCK = 32  # rows decoded and priced together: the block's path arrays stay in cache
 
 
 @njit(cache=True, inline="always")  # inlined into compiled callers: see decode_and_price
