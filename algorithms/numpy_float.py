@@ -110,3 +110,58 @@ def copy_row(dst, i, src, j):
     3.3 against 10.6 us on the 2-core VM)."""
     for d in range(dst.shape[1]):
         dst[i, d] = src[j, d]
+
+
+RADIX_FROM = 128  # shorter vectors take numba's merge sort (the same order)
+
+
+@njit(cache=True)
+def stable_argsort(values):
+    """``np.argsort(values, kind="stable")`` of a float64 vector, by a least-significant-digit
+    radix sort: ascending, ties in index order, -0.0 equal to 0.0, NaN last (numpy's order).
+
+    Each cost becomes a 64-bit key that orders as the floats do (the sign bit flipped, or
+    every bit of a negative number), then eight stable passes of 8 bits, a digit skipped
+    when every key shares it. Unlike a merge sort its branches do not depend on the data:
+    500 fresh costs a call take 6-8 us against numba's merge sort's 17-24 (the 2-core VM).
+    Below ``RADIX_FROM`` values, numba's merge sort. LL-PSO sorts through it; SHADE's
+    populations, left partly in order by its selection, sort faster by merging (x0.97-1.00).
+    """
+    n = values.shape[0]
+    if n < RADIX_FROM:  # the passes' 256 counters would cost more than the sort
+        return np.argsort(values, kind="mergesort")
+    order = np.arange(n)
+    sign = np.uint64(1) << np.uint64(63)
+    bits = np.ascontiguousarray(values).view(np.uint64)
+    keys = np.empty(n, np.uint64)
+    for i in range(n):
+        if values[i] != values[i]:  # every NaN one key, after +inf
+            keys[i] = np.uint64(0x7FF8000000000000) | sign
+        elif values[i] == 0.0:  # -0.0 ties with 0.0
+            keys[i] = sign
+        elif bits[i] & sign:
+            keys[i] = ~bits[i]
+        else:
+            keys[i] = bits[i] | sign
+    counts = np.zeros((8, 256), np.int64)
+    for i in range(n):
+        for d in range(8):
+            counts[d, (keys[i] >> np.uint64(8 * d)) & np.uint64(255)] += 1
+    other, other_keys = np.empty(n, np.int64), np.empty(n, np.uint64)
+    for d in range(8):
+        shift = np.uint64(8 * d)
+        if counts[d, (keys[0] >> shift) & np.uint64(255)] == n:
+            continue  # every key has this digit: the pass would keep the order
+        total = 0
+        for b in range(256):  # each digit's first place
+            count = counts[d, b]
+            counts[d, b] = total
+            total += count
+        for i in range(n):  # stable: in the order the last pass left
+            b = (keys[i] >> shift) & np.uint64(255)
+            j = counts[d, b]
+            counts[d, b] = j + 1
+            other[j], other_keys[j] = order[i], keys[i]
+        order, other = other, order
+        keys, other_keys = other_keys, keys
+    return order

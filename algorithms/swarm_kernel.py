@@ -29,7 +29,7 @@ import numpy as np
 from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
-from uavbench.algorithms.numpy_float import np_clip, vector_sum
+from uavbench.algorithms.numpy_float import np_clip, stable_argsort, vector_sum
 from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double, shuffle_kernel
 from uavbench.jit import njit
@@ -366,7 +366,7 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
         k = roulette_pick(z, 1.0 - next_double(words))
         nl = pool[k]
         # the levels: the stable ascending order, LS ranks each (step 2)
-        order = np.argsort(fitness, kind="mergesort")
+        order = stable_argsort(fitness)
         size = n // nl
         high1, high2 = np.empty(n - size, np.int64), np.empty(n - size, np.int64)
         for j in range(n - size):  # ``llso.level_highs``

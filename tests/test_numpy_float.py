@@ -13,6 +13,7 @@ from uavbench.algorithms.numpy_float import (
     np_maximum,
     np_minimum,
     pairwise_sum,
+    stable_argsort,
     vector_sum,
 )
 
@@ -77,3 +78,26 @@ def test_copy_row_is_numpys_row_assignment_and_touches_nothing_else() -> None:
     copy_row(inside, 1, inside, 2)
     assert np.array_equal(inside[1].view(np.uint64), src[2].view(np.uint64))
     assert np.array_equal(np.delete(inside, 1, 0), np.delete(src, 1, 0), equal_nan=True)
+
+
+def test_stable_argsort_is_numpys_stable_argsort():
+    rng = np.random.default_rng(11)
+    special = [0.0, -0.0, np.inf, -np.inf, np.nan, -np.nan, 1.5, -1.5, 5e-324, -5e-324,
+               np.finfo(float).max, -np.finfo(float).max]
+    for trial in range(1500):
+        n = int(rng.integers(0, 700)) if trial % 3 else int(rng.integers(0, 140))
+        kind = trial % 5
+        if kind == 0:  # spread over magnitudes and signs
+            v = rng.standard_normal(n) * 10.0 ** rng.uniform(-300, 300, n)
+        elif kind == 1:  # many ties
+            v = rng.integers(-3, 4, n).astype(float)
+        elif kind == 2:  # costs: infeasible rows tie at +inf
+            v = np.where(rng.random(n) < 0.6, np.inf, rng.random(n) * 1e4)
+        elif kind == 3:
+            v = rng.choice(special, n)
+        else:  # one value: every digit shared, no pass runs
+            v = np.full(n, rng.standard_normal())
+        got, expected = stable_argsort(v), np.argsort(v, kind="stable")
+        assert got.dtype == np.int64 and np.array_equal(got, expected), (trial, n, kind)
+    strided = rng.standard_normal(200)[::2]  # a view that is not contiguous
+    assert np.array_equal(stable_argsort(strided), np.argsort(strided, kind="stable"))
