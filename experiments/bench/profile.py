@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -119,7 +120,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("perf not found: install linux-perf (Debian) or your system's perf")
     if os.environ.get(CHILD) != "1":  # compile afresh: numba keeps no object code it loaded
         env = {**os.environ, CHILD: "1", "NUMBA_DISABLE_CACHING": "1",
-               "NUMBA_CACHE_DIR": tempfile.mkdtemp(prefix="uavbench-profile-")}
+               "NUMBA_CACHE_DIR": str(Path(tempfile.mkdtemp(prefix="uavbench-profile-"))
+                                      / "numba")}
         os.execve(sys.executable, [sys.executable, "-m", MODULE, *argv], env)
     _profile(perf, args)
 
@@ -153,14 +155,16 @@ def _profile(perf: str, args: argparse.Namespace) -> None:
           flush=True)
     one_run()
     mapped = write_perf_map()
-    record = Path(tempfile.mkdtemp(prefix="uavbench-profile-")) / "perf.data"
+    numba_cache = Path(os.environ["NUMBA_CACHE_DIR"])  # the parent's fresh directory
+    record = numba_cache.parent / "perf.data"
     recorder = subprocess.Popen([perf, "record", "-e", "cpu-clock", "-F", "4000", "-p",
                                  str(os.getpid()), "-o", str(record)],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     time.sleep(1.0)  # perf attaches
     if recorder.poll() is not None:
-        sys.exit(f"uavbench bench-profile: perf record failed: "
-                 f"{recorder.stderr.read().decode().strip().splitlines()[-1:]}"
+        said = recorder.stderr.read().decode().strip().splitlines()
+        shutil.rmtree(numba_cache.parent, ignore_errors=True)
+        sys.exit(f"uavbench bench-profile: perf record failed: {said[-1] if said else ''}"
                  " (kernel.perf_event_paranoid must be <= 2)")
     t0 = time.perf_counter()
     for _ in range(args.runs):
@@ -171,10 +175,12 @@ def _profile(perf: str, args: argparse.Namespace) -> None:
     report = subprocess.run([perf, "report", "-i", str(record), "--sort", "sym", "--stdio"],
                             capture_output=True, text=True).stdout
     rows = [line for line in report.splitlines() if line.strip() and not line.startswith("#")]
+    shutil.rmtree(numba_cache, ignore_errors=True)  # the compiled kernels; perf.data stays
     print(f"{args.runs} runs of {algorithm.label} in {wall:.2f} s; perf map {mapped} "
           f"({len(mapped.read_text().splitlines())} functions); samples by function:")
     for line in rows[:args.top]:
         print("  " + line.strip()[:150])
+    print(f"the samples stay in {record} (perf report -i {record})")
 
 
 if __name__ == "__main__":

@@ -80,7 +80,8 @@ def _tan_below(limit_deg: float) -> float:
 
 @njit(cache=True)
 def _segments(x, y, z, H, first, work) -> None:
-    """Fill the scratch arrays (``scratch``) of paths ``first``.. (the rows of x, y, z).
+    """Fill the scratch arrays (``scratch``) of paths ``first``.. (the rows of x, y, z):
+    ``work`` holds a row for each row of x (the callers price at most ``BLOCK`` rows).
 
     One call for all the rows a kernel prices: a helper called once per row, with the
     scratch arrays as arguments, would count references to each of them on every call
