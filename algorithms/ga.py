@@ -24,14 +24,16 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
+    Sweeps,
     as_bounds,
     clip_to_box,
     evolve,
+    iterations_left,
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.normal import standard_normal
-from uavbench.algorithms.uniform import integers, uniform, uniform_between
+from uavbench.algorithms.normal import compiled, standard_normal
+from uavbench.algorithms.uniform import LEMIRE_MAX, integers, stream, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -257,4 +259,40 @@ def truncate_reference(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
     return X_all[keep], f_all[keep], running_worst(-np.inf, f_all)
 
 
-ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell)
+def sweeps(params: Params, state: State, rng: np.random.Generator,
+           row_kernel: tuple[str, tuple], iterations: int | None,
+           evaluations: int | None) -> Sweeps | None:
+    """``ask`` and ``tell`` repeated in one compiled loop (``ga_kernel.ga_terrain_run``) until
+    ``iterations`` more generations are done or ``evaluations`` more offspring are priced:
+    the same numbers, draws and state (tested). None for the tournament and random
+    selections, without the generator's words or numpy's normals compiled, and where the
+    roulette weights would take ``roulette_terms``' masked branch."""
+    name, args = row_kernel
+    n, dim = state.X.shape
+    nc, nm = offspring_counts(params)
+    rows = 2 * (nc // 2) + nm
+    count = iterations_left(iterations, evaluations, rows)
+    low, high = -params.extra_range, 1.0 + params.extra_range  # ask's alpha bounds
+    found = stream(rng) if n <= LEMIRE_MAX and compiled() else None
+    if name != "terrain" or not state.initialised or params.selection != "roulette" \
+            or count < 1 or found is None or not math.isfinite(high - low) \
+            or not (params.selection_pressure > 0 and math.isfinite(state.worst)
+                    and state.worst > 0):
+        return None
+    from uavbench.algorithms.ga_kernel import ga_terrain_run  # numba loads only here
+
+    settings = (nc, nm, math.ceil(params.mutation_rate * dim), float(low), float(high - low),
+                float(params.selection_pressure), float(params.mutation_step))
+    X, fitness, worst, done, finite, costs, bests = ga_terrain_run(
+        state.X, state.fitness, float(state.worst), state.lower, state.upper, settings, args,
+        *found, count)
+    if not finite:
+        raise ValueError("ga sweeps: an offspring holds non-finite values (NaN or inf)")
+    if done:
+        state = evolve(state, X=X, fitness=fitness, worst=float(worst),
+                       iteration=state.iteration + done, best_x=X[0], best_f=float(fitness[0]))
+    return state, costs.reshape(-1), np.full(done, rows, dtype=np.int64), bests
+
+
+ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell,
+                      sweeps=sweeps)

@@ -6,14 +6,22 @@ the same float operations in the same order (``alpha x1 + (1 - alpha) x2`` as
 ``(alpha x1) + ((1 - alpha) x2)``; ``np.minimum(np.maximum(y, lo), hi)`` as two selects
 that return the bound on a tie, -0.0 vs 0.0 included; ``np.cumsum`` is a sequential sum),
 and the random numbers drawn by the caller with numpy.
+
+``ga_terrain_run`` is GA's ``sweeps`` (stored runs on terrain): whole generations, ``ga.ask``
+then ``ga.tell``, in one compiled loop, with every draw made on the generator's words in
+ask's order (tested against ask and tell in tests/test_sweeps.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import objmode
 
-from uavbench.algorithms.numpy_float import np_clip
+from uavbench.algorithms.normal import standard_normal_kernel
+from uavbench.algorithms.numpy_float import np_clip, stable_argsort, vector_sum
+from uavbench.algorithms.uniform import _fill_words, integers_kernel, next_double
 from uavbench.jit import njit
+from uavbench.problems.terrain.kernel import cost_swarm
 
 
 @njit(cache=True)
@@ -200,3 +208,77 @@ def _finite_max(f, worst):
         if f[k] > worst and f[k] < np.inf:
             worst = f[k]
     return worst
+
+
+def numpy_exp(x: np.ndarray) -> np.ndarray:
+    """numpy's exp, for ``ga_terrain_run`` (through numba's objmode): the roulette weights
+    are numpy's, to the last bit."""
+    return np.exp(x)
+
+
+@njit(cache=True)
+def ga_terrain_run(X, fitness, worst, lower, upper, settings, kernel, words, buffer,
+                   iterations):
+    """``iterations`` GA generations in one loop, each ``ga.ask`` then ``ga.tell`` with the
+    roulette selection: the weights exp(-beta J_i / J_worst) (numpy's exp, called from here)
+    and their pairwise sum (``ga.roulette_terms``), the wheel's r (``roulette_kernel``), the
+    blend factors alpha, the mutants' parents, sort keys and normals, in that order on the
+    generator's words; ``offspring_kernel``, the costs (``kernel.cost_swarm``), then
+    ``truncate_kernel`` on the stable order of the children's costs and WorstCost's update.
+
+    ``settings`` = (nc, nm, genes, low, span, beta, mutation_step): alpha = low + span u.
+    A generation that ``ga.ask``/``ga.tell`` would take to numpy (no positive roulette
+    weight, tied sort keys, a population out of order) ends the loop before it, with the
+    generator put back as it found it: the caller asks and tells that one. Returns (X,
+    fitness, worst, done, finite, costs (done, nc + nm), bests (done,)); ``finite`` False
+    when an offspring held a non-finite value (the caller refuses the run).
+    """
+    nc, nm, genes, low, span, beta, mutation_step = settings
+    n, dim = X.shape
+    h = nc // 2
+    costs, bests = np.empty((iterations, 2 * h + nm)), np.empty(iterations)
+    exponent, r, mutant_of = np.empty(n), np.empty(2 * h), np.empty(nm, np.int64)
+    alpha, keys, normals = np.empty((h, dim)), np.empty((nm, dim)), np.empty((nm, genes))
+    kept_words, kept_buffer = words.copy(), buffer.copy()
+    for t in range(iterations):
+        # the roulette weights (ga.roulette_terms, its unmasked branch), no draw yet
+        if not (beta > 0 and worst > 0 and worst < np.inf):
+            return X, fitness, worst, t, True, costs[:t], bests[:t]
+        for i in range(n):
+            exponent[i] = (-beta * fitness[i]) / worst
+        with objmode(weights="float64[:]"):
+            weights = numpy_exp(exponent)
+        total = vector_sum(weights)
+        if not total > 0:
+            return X, fitness, worst, t, True, costs[:t], bests[:t]
+        kept_words[:] = words
+        kept_buffer[:] = buffer
+        # ask's draws, in its order: the wheel, alpha, the mutants' parents, keys, normals
+        for k in range(2 * h):
+            r[k] = next_double(words)
+        parents = roulette_kernel(weights, r, total)
+        flat = alpha.reshape(-1)
+        _fill_words(flat, words)
+        for k in range(flat.shape[0]):
+            flat[k] = low + span * flat[k]
+        integers_kernel(mutant_of, n, words, buffer)
+        _fill_words(keys.reshape(-1), words)
+        standard_normal_kernel(normals.reshape(-1), words)
+        Y, tie = offspring_kernel(X, parents, alpha, mutant_of, keys, normals, mutation_step,
+                                  lower, upper)
+        if tie:  # argsort's own order of tied keys: numpy's generation (ga.offspring)
+            words[:] = kept_words
+            buffer[:] = kept_buffer
+            return X, fitness, worst, t, True, costs[:t], bests[:t]
+        f = costs[t]
+        if not cost_swarm(Y, f, *kernel):
+            return X, fitness, worst, t, False, costs[:t], bests[:t]
+        # tell: (mu + lambda) truncation, WorstCost
+        Xk, fk, merged_worst, ascending = truncate_kernel(X, fitness, Y, f, stable_argsort(f))
+        if not ascending:  # ga.truncate_reference's case
+            words[:] = kept_words
+            buffer[:] = kept_buffer
+            return X, fitness, worst, t, True, costs[:t], bests[:t]
+        X, fitness, worst = Xk, fk, max(worst, merged_worst)
+        bests[t] = fk[0]
+    return X, fitness, worst, iterations, True, costs, bests

@@ -6,7 +6,8 @@ the state the loop leaves and the generator's state after it, under iteration an
 evaluation budgets, for PSO (both boundaries and encodings), FWL-PSO (every pool and start),
 SPSO's asynchronous best, DE's in-place replacement (both selections), TPCSO (every phase
 and exemplar, resplit, harmonised), LL-PSO, L-SHADE and jSO (horizons in generations and
-in evaluations) and ACVDEPSO (its PSO, DE and Cauchy steps).
+in evaluations), ACVDEPSO (its PSO, DE and Cauchy steps) and GA (its roulette, crossover,
+mutation and truncation; a generation numpy must take is handed back undrawn).
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ from uavbench.experiments.seeding import run_rng
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
-PSO, FWLPSO, SPSO, DE, TPCSO, LLSO, LSHADE, JSO, ACVDEPSO = (
+PSO, FWLPSO, SPSO, DE, TPCSO, LLSO, LSHADE, JSO, ACVDEPSO, GA = (
     ALGORITHMS[k] for k in ("pso", "fwlpso", "spso", "de", "tpcso", "llso", "lshade", "jso",
-                            "acvdepso"))
+                            "acvdepso", "ga"))
 
 CASES = [
     ("cartesian", PSO, PSO.Params(population_size=45)),
@@ -54,11 +55,16 @@ CASES += [("cartesian", LSHADE, LSHADE.Params(population_size=30, iterations=9))
 CASES += [("cartesian", ACVDEPSO, ACVDEPSO.Params(population_size=36, iterations=9)),
           ("spherical", ACVDEPSO, ACVDEPSO.Params(population_size=31, iterations=9,
                                                   boundary="mirror", de_crossover=0.4))]
+CASES += [("cartesian", GA, GA.Params(population_size=40)),
+          ("spherical", GA, GA.Params(population_size=33, crossover_fraction=0.5,
+                                      mutation_fraction=0.6, mutation_rate=0.25,
+                                      extra_range=0.1, selection_pressure=3.0))]
 SHADE_FIELDS = ("X", "fitness", "archive", "memory_f", "memory_cr", "cr_terminal", "best_x")
 FIELDS = {"lshade": SHADE_FIELDS, "jso": SHADE_FIELDS,
           "de": ("X", "fitness", "best_x"),  # the states' arrays the loop leaves
           "tpcso": ("X", "V", "fitness", "best_x"),
-          "llso": ("X", "V", "fitness", "records", "best_x")}
+          "llso": ("X", "V", "fitness", "records", "best_x"),
+          "ga": ("X", "fitness", "worst", "best_x")}
 
 
 def _problem(cost: str, encoding: str, name: str = "e1"):
@@ -135,13 +141,15 @@ def test_the_loops_state_is_that_of_its_sweeps(encoding, algorithm, params):
 
 
 @pytest.mark.parametrize("algorithm", [PSO, SPSO, FWLPSO, DE, TPCSO, LLSO, LSHADE, JSO,
-                                       ACVDEPSO])
+                                       ACVDEPSO, GA])
 def test_declined_without_the_generators_words_or_the_kernel(algorithm):
     problem = _problem("spso", "cartesian")
     extra = {FWLPSO: {"elite_count": 3}, LLSO: {"level_pool": (2, 4)}, LSHADE: {"iterations": 5},
              JSO: {"iterations": 5}}.get(algorithm, {})
     params = replace(algorithm.Params(), population_size=20, **extra)
-    state = start(algorithm, params, problem, np.random.default_rng(0), Counter())
+    # GA's loop needs a finite WorstCost (a positive roulette weight): a finite first path
+    state = start(algorithm, params, problem, np.random.default_rng(0), Counter(),
+                  1000 if algorithm is GA else 0)
     other = np.random.Generator(np.random.MT19937(0))
     kernel = problem.row_kernel()
     assert algorithm.sweeps(params, state, other, kernel, 5, None) is None
@@ -172,3 +180,24 @@ def test_long_runs_loop_in_chunks_with_the_same_numbers(monkeypatch):
     chunked, _ = _run(replace(DE, sweeps=counted), params, problem, Budget(iterations=11), 3)
     assert calls == [4, 4, 3]
     assert chunked.curve.equals(whole.curve) and np.array_equal(chunked.best_x, whole.best_x)
+
+
+def test_ga_hands_back_a_generation_numpy_must_take_undrawn():
+    # a population out of cost order takes ga.truncate_reference: the loop stops before
+    # that generation with the generator as it found it, and the run asks and tells it
+    from uavbench.algorithms.base import evolve
+
+    problem, params = _problem("spso", "cartesian"), GA.Params(population_size=30)
+    first = start(GA, params, problem, np.random.default_rng(4), Counter(), 1000)
+    shuffled = evolve(first, X=first.X[::-1].copy(), fitness=first.fitness[::-1].copy())
+    assert np.any(shuffled.fitness[1:] < shuffled.fitness[:-1])  # truly out of order
+    rng = np.random.default_rng(9)
+    before = rng.bit_generator.state
+    state, costs, rows, bests = GA.sweeps(params, shuffled, rng, problem.row_kernel(), 5, None)
+    assert state is shuffled and costs.size == rows.size == bests.size == 0
+    assert rng.bit_generator.state == before
+    # no positive roulette weight (WorstCost <= 0): declined before any draw
+    assert GA.sweeps(params, evolve(first, worst=0.0), rng, problem.row_kernel(), 5,
+                     None) is None
+    assert GA.sweeps(replace(params, selection="tournament"), first, rng,
+                     problem.row_kernel(), 5, None) is None
