@@ -29,7 +29,7 @@ import numpy as np
 from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
-from uavbench.algorithms.numpy_float import copy_row, np_clip, stable_argsort, vector_sum
+from uavbench.algorithms.numpy_float import np_clip, stable_argsort, vector_sum
 from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double, shuffle_kernel
 from uavbench.jit import njit
@@ -74,23 +74,14 @@ def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, 
     """
     n, dim = X.shape
     m = n - size
-    members, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, dim))
-    level_move_into(X, Vnext, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower,
-                    upper, members, Xn)
-    return members, Vnext, Xn
-
-
-@njit(cache=True)
-def level_move_into(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper,
-                    members, Xn):
-    """``level_move`` into the caller's arrays: each learner's velocity in place in V (a
-    learner reads only its own row of V, once, before writing it), the learners into
-    members[:m] and their new positions into Xn[:m], m = N - LS."""
-    for j in range(X.shape[0] - size):
+    members = np.empty(m, dtype=np.int64)
+    Vnext, Xn = V.copy(), np.empty((m, dim))
+    for j in range(m):
         k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
         i = order[size + j]
         members[j] = i
-        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, V, Xn)
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vnext, Xn)
+    return members, Vnext, Xn
 
 
 @njit(cache=True)
@@ -99,36 +90,24 @@ def drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2, w, phi,
     generator's words (``uniform.stream``): q1, q2, l1, l2, m1, m2, then r1, r2, r3."""
     n, dim = X.shape
     m = n - size
-    members, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, dim))
-    drawn_level_move_into(words, buffer, X, Vnext, order, size, nl, high1, high2, w, phi,
-                          lower, upper, np.empty((6, m), np.int64), np.empty(3 * m * dim),
-                          members, Xn)
-    return members, Vnext, Xn
-
-
-@njit(cache=True)
-def drawn_level_move_into(words, buffer, X, V, order, size, nl, high1, high2, w, phi, lower,
-                          upper, draws, numbers, members, Xn):
-    """``drawn_level_move`` into the caller's arrays (``level_move_into``'s), its draws into
-    ``draws`` (6, >= m) and ``numbers`` (>= 3 m D): a run's loop allocates them once."""
-    n, dim = X.shape
-    m = n - size
+    q1, q2, l1, l2 = (np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64),
+                      np.empty(m, np.int64))
+    m1, m2 = np.empty(m, np.int64), np.empty(m, np.int64)
     for j in range(m):
-        draws[0, j] = below(words, buffer, size)
+        q1[j] = below(words, buffer, size)
     for j in range(m):
-        draws[1, j] = below(words, buffer, size - 1)
+        q2[j] = below(words, buffer, size - 1)
     for j in range(m):
-        draws[2, j] = below(words, buffer, high1[j])
+        l1[j] = below(words, buffer, high1[j])
     for j in range(m):
-        draws[3, j] = below(words, buffer, high2[j])
+        l2[j] = below(words, buffer, high2[j])
     for j in range(m):
-        draws[4, j] = below(words, buffer, size)
+        m1[j] = below(words, buffer, size)
     for j in range(m):
-        draws[5, j] = below(words, buffer, size)
-    R = numbers[:3 * m * dim]
-    _fill_words(R, words)
-    level_move_into(X, V, order, size, nl, draws[0], draws[1], draws[2], draws[3], draws[4],
-                    draws[5], R.reshape((3, m, dim)), w, phi, lower, upper, members, Xn)
+        m2[j] = below(words, buffer, size)
+    R = np.empty((3, m, dim))
+    _fill_words(R.reshape(-1), words)
+    return level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper)
 
 
 @njit(cache=True)
@@ -155,18 +134,12 @@ def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
     the (3, M, D) matrices r1, r2, r3 (M the number of pairs).
     """
     m = perm0.shape[0] // 2 + perm1.shape[0] // 2
-    losers, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, X.shape[1]))
-    pair_move_into(X, Vnext, fitness, perm0, perm1, A, R, w, phi, lower, upper, losers, Xn)
+    dim = X.shape[1]
+    losers = np.empty(m, dtype=np.int64)
+    Vnext, Xn = V.copy(), np.empty((m, dim))
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vnext, Xn)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vnext, Xn)
     return losers, Vnext, Xn
-
-
-@njit(cache=True)
-def pair_move_into(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper, losers, Xn):
-    """``pair_move`` into the caller's arrays: each loser's velocity in place in V (it reads
-    only its own row, once, before writing it), the losers and their new positions into
-    ``losers`` and ``Xn``."""
-    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, V, Xn)
-    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, V, Xn)
 
 
 @njit(cache=True)
@@ -174,31 +147,12 @@ def drawn_pair_move(words, buffer, X, V, fitness, first, second, A, w, phi, lowe
     """``pair_move`` with ``tpcso.learn``'s draws made here, in its order, on the generator's
     words (``uniform.stream``): each half's permutation (numpy's shuffle of a copy), then
     r1, r2, r3."""
-    m = first.shape[0] // 2 + second.shape[0] // 2
-    losers, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, X.shape[1]))
-    drawn_pair_move_into(words, buffer, X, Vnext, fitness, first, second, A, w, phi, lower,
-                         upper, np.empty(first.shape[0] + second.shape[0], np.int64),
-                         np.empty(3 * m * X.shape[1]), losers, Xn)
-    return losers, Vnext, Xn
-
-
-@njit(cache=True)
-def drawn_pair_move_into(words, buffer, X, V, fitness, first, second, A, w, phi, lower, upper,
-                         perms, numbers, losers, Xn):
-    """``drawn_pair_move`` into the caller's arrays (``pair_move_into``'s), the halves'
-    permutations in ``perms`` (N) and r1, r2, r3 in ``numbers`` (3 M D): a run's loop
-    allocates them once."""
-    k = first.shape[0]
-    perm0, perm1 = perms[:k], perms[k:k + second.shape[0]]
-    perm0[:] = first
-    perm1[:] = second
+    perm0, perm1 = first.copy(), second.copy()
     shuffle_kernel(perm0, words, buffer)
     shuffle_kernel(perm1, words, buffer)
-    m = k // 2 + second.shape[0] // 2
-    R = numbers[:3 * m * X.shape[1]]
-    _fill_words(R, words)
-    pair_move_into(X, V, fitness, perm0, perm1, A, R.reshape((3, m, X.shape[1])), w, phi,
-                   lower, upper, losers, Xn)
+    R = np.empty((3, perm0.shape[0] // 2 + perm1.shape[0] // 2, X.shape[1]))
+    _fill_words(R.reshape(-1), words)
+    return pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper)
 
 
 @njit(cache=True)
@@ -235,14 +189,6 @@ def absorb(X, J, rows, Xr, Jr):
             P[i, d] = Xr[j, d]
         F[i] = Jr[j]
     return P, F
-
-
-@njit(cache=True)
-def absorb_into(X, J, rows, Xr, Jr):
-    """``absorb`` in place: rows ``rows`` of (X, J) replaced by (Xr, Jr)."""
-    for j in range(rows.shape[0]):
-        copy_row(X, rows[j], Xr, j)
-        J[rows[j]] = Jr[j]
 
 
 @njit(cache=True)
@@ -332,27 +278,20 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
     """``iterations`` TPCSO generations in one loop, each ``tpcso.sweep``'s: a new split
     (``resplit``: numpy's permutation of 0..N-1, its halves sorted), the phase's attractors
     (``phase_attractors_kernel``), ``drawn_pair_move``, ``price_absorb``, the best so far
-    (strict "<") and the inertia damping. It moves its own copies of X, V and fitness in
-    place (``drawn_pair_move_into``, ``absorb_into``) and prices the losers into ``costs``'
-    row, with its work arrays allocated once: the same numbers as the copies of the
-    generations one by one, without their copies.
+    (strict "<") and the inertia damping.
 
     ``params`` = (damping, harmonised, phi, horizon T_m, tau1, tau2, exemplar, top_q,
     resplit); ``completed`` the generations done before. Returns (X, V, fitness, first,
     second, best_x, best_f, w, done, finite, costs (done, M), bests (done,)); ``finite``
-    False when a loser's move was not finite (the caller refuses the run, as ``evaluate``
-    does; the velocities returned then hold that generation's moves).
+    False when a loser's move was not finite (that generation not returned: the caller
+    refuses it, as ``evaluate`` does).
     """
     damping, harmonised, phi, horizon, tau1, tau2, exemplar, top_q, resplit = params
-    n, dim = X.shape
+    n = X.shape[0]
     m = first.shape[0] // 2 + second.shape[0] // 2
     if resplit:
         m = (n // 2) // 2 + (n - n // 2) // 2
     costs, bests = np.empty((iterations, m)), np.empty(iterations)
-    # the loop's own copies, moved in place; its work arrays, allocated once
-    X, V, fitness = X.copy(), V.copy(), fitness.copy()
-    perms, numbers = np.empty(n, np.int64), np.empty(3 * m * dim)
-    losers, Xn = np.empty(m, np.int64), np.empty((m, dim))
     for t in range(iterations):
         if resplit:  # a random even split, each half ascending (``tpcso.random_halves``)
             perm = np.arange(n)
@@ -363,20 +302,20 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
         current = 1 if tau < tau1 else (2 if tau < tau2 else 3)
         A = phase_attractors_kernel(X, fitness, first, second, best_x, current, exemplar,
                                     top_q)
-        # pair, compete and move the losers (their velocities in place); price and absorb
-        drawn_pair_move_into(words, buffer, X, V, fitness, first, second, A,
-                             w if harmonised else 1.0, phi, lower, upper, perms, numbers,
-                             losers, Xn)
-        f = costs[t]
-        if not cost_swarm(Xn, f, *kernel):
+        # pair, compete and move the losers; price and absorb them
+        losers, Vn, Xn = drawn_pair_move(words, buffer, X, V, fitness, first, second, A,
+                                         w if harmonised else 1.0, phi, lower, upper)
+        P, J, f, finite = price_absorb(X, fitness, losers, Xn, kernel)
+        if not finite:
             return X, V, fitness, first, second, best_x, best_f, w, t, False, costs[:t], \
                 bests[:t]
-        absorb_into(X, fitness, losers, Xn, f)
         # the best so far (strict "<"): only the losers moved
         k = first_least(f)
         if f[k] < best_f:
             best_f = f[k]
             best_x = Xn[k].copy()
+        X, V, fitness = P, Vn, J
+        costs[t, :] = f
         bests[t] = best_f
         w = w * damping
     return X, V, fitness, first, second, best_x, best_f, w, iterations, True, costs, bests
@@ -405,28 +344,19 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
     """LL-PSO generations in one loop, each ``llso.sweep``'s: NL by roulette on
     exp(pressure r_k) (numpy's exp, called from here: numba's could round otherwise; the
     draw 1 - U as ``choose_level``'s), the stable order of the costs, ``drawn_level_move``,
-    ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping. It moves its
-    own copies of X, V and fitness in place (``drawn_level_move_into``, ``absorb_into``) and
-    prices the learners into ``costs``, with its work arrays allocated once.
+    ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping.
 
     Runs ``iterations`` generations, or fewer when ``evaluations`` (>= 0) rows are priced
     first (the generation that reaches them ends the loop). ``params`` = (pressure, phi,
     damping, harmonised); ``records`` is updated in place. Returns (X, V, fitness, records,
     best_x, best_f, w, nl, done, finite, costs (all rows, in order), rows (done,), bests
     (done,)), ``nl`` the last NL; ``finite`` False when a learner's move was not finite
-    (the caller refuses the run; the velocities returned then hold that generation's moves).
+    (that generation not returned: the caller refuses it).
     """
     pressure, phi, damping, harmonised = params
     n, dim = X.shape
     costs, rows, bests = np.empty(iterations * n), np.empty(iterations, np.int64), \
         np.empty(iterations)
-    # the loop's own copies, moved in place; its work arrays, allocated once (the most
-    # learners: the largest NL of the pool)
-    X, V, fitness = X.copy(), V.copy(), fitness.copy()
-    most = n - n // pool.max()
-    draws, numbers = np.empty((6, most), np.int64), np.empty(3 * most * dim)
-    members_all, Xn_all = np.empty(most, np.int64), np.empty((most, dim))
-    high1, high2 = np.empty(most, np.int64), np.empty(most, np.int64)
     priced, nl = 0, 0
     for t in range(iterations):
         # NL by roulette (docs/fidelity.md §L2, step 1)
@@ -438,20 +368,17 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
         # the levels: the stable ascending order, LS ranks each (step 2)
         order = stable_argsort(fitness)
         size = n // nl
-        m = n - size
-        for j in range(m):  # ``llso.level_highs``
+        high1, high2 = np.empty(n - size, np.int64), np.empty(n - size, np.int64)
+        for j in range(n - size):  # ``llso.level_highs``
             level = min((size + j) // size, nl - 1) + 1
             high1[j], high2[j] = max(level - 1, 1), max(level - 2, 1)
-        # levels NL..2 learn (steps 3-4, their velocities in place); priced and absorbed
-        members, Xn = members_all[:m], Xn_all[:m]
-        drawn_level_move_into(words, buffer, X, V, order, size, nl, high1, high2,
-                              w if harmonised else 1.0, phi, lower, upper, draws, numbers,
-                              members, Xn)
-        f = costs[priced:priced + m]
-        if not cost_swarm(Xn, f, *kernel):
+        # levels NL..2 learn (steps 3-4); the learners priced and absorbed
+        members, Vn, Xn = drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2,
+                                           w if harmonised else 1.0, phi, lower, upper)
+        P, J, f, finite = price_absorb(X, fitness, members, Xn, kernel)
+        if not finite:
             return X, V, fitness, records, best_x, best_f, w, nl, t, False, costs[:priced], \
                 rows[:t], bests[:t]
-        absorb_into(X, fitness, members, Xn, f)
         # the best so far (strict "<"; §L7), then r_k of the chosen k (step 5, §L6)
         previous = best_f
         first = first_least(f)
@@ -459,8 +386,10 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
             best_f = f[first]
             best_x = Xn[first].copy()
         records[k] = relative_improvement(previous, best_f)
-        priced += m
-        rows[t], bests[t] = m, best_f
+        X, V, fitness = P, Vn, J
+        costs[priced:priced + f.shape[0]] = f
+        priced += f.shape[0]
+        rows[t], bests[t] = f.shape[0], best_f
         w = w * damping
         if 0 <= evaluations <= priced:
             return X, V, fitness, records, best_x, best_f, w, nl, t + 1, True, \
