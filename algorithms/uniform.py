@@ -31,6 +31,9 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from uavbench.algorithms.pcg_blocks import LANES
+from uavbench.algorithms.pcg_blocks import blocks as ifma_blocks
+from uavbench.algorithms.pcg_blocks import kind as fill_kind
 from uavbench.jit import njit
 
 MULTIPLIER = (2549297995355413924 << 64) + 4865540595714422341
@@ -123,7 +126,7 @@ _A4_HI, _A4_LO = _CONSTANTS[1]
 _G4_HI, _G4_LO = _split(G4)
 
 
-LANES = 32  # chains of the long fills: s_{j+L} = a^L s_j + c (a^(L-1) + ... + 1)
+# LANES (pcg_blocks): chains of the long fills, s_{j+L} = a^L s_j + c (a^(L-1) + ... + 1)
 _AL_HI, _AL_LO = _split(pow(MULTIPLIER, LANES, 1 << 128))
 _GL_HI, _GL_LO = _split(sum(pow(MULTIPLIER, k, 1 << 128) for k in range(LANES)) & MASK)
 _M32, _S32 = np.uint64(0xFFFFFFFF), np.uint64(32)  # the low-half mask, the half shift
@@ -136,7 +139,8 @@ def _fill_lanes(out, words):
     steps the compiler turns into vector instructions: a 64 x 64 -> 128-bit product has no
     vector instruction, so its upper half is formed from four 32-bit products, which do;
     the low halves and the carry are exact integer operations too (x 1.2 faster than four
-    chains for 30,000 doubles)."""
+    chains for 30,000 doubles). On a CPU with AVX-512 IFMA the blocks after the first are
+    ``pcg_blocks``' loop instead (the same states and doubles)."""
     n = out.shape[0]
     hi, lo = np.empty(LANES, np.uint64), np.empty(LANES, np.uint64)
     h, l = words[1], words[0]
@@ -147,7 +151,11 @@ def _fill_lanes(out, words):
     zero = np.uint64(0)
     cl_hi, cl_lo = _mul_add(words[3], words[2], _GL_HI, _GL_LO, zero, zero)  # c G_L
     blocks = n // LANES
-    for b in range(1, blocks):
+    ifma = fill_kind() == 1 and out.strides[0] == 8  # the blocks in AVX-512 IFMA, apart
+    if ifma:
+        ifma_blocks(out.ctypes.data, blocks, hi.ctypes.data, lo.ctypes.data, _AL_HI, _AL_LO,
+                    cl_hi, cl_lo)
+    for b in range(1, 1 if ifma else blocks):
         base = b * LANES
         for j in range(LANES):  # s <- a^L s + c G_L (mod 2^128) in every chain
             s_hi, s_lo = hi[j], lo[j]

@@ -1,0 +1,114 @@
+"""The long fill's AVX-512 IFMA block loop (``algorithms/pcg_blocks.py``): numpy's doubles
+and state, whichever loop this CPU takes, and numba's own loop where it is asked for."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import subprocess
+import sys
+
+import llvmlite.binding as ll
+import numpy as np
+import pytest
+
+from uavbench.algorithms import pcg_blocks
+from uavbench.algorithms.uniform import _fill_lanes, _state_words, uniform
+
+SIZES = (64, 65, 95, 2048, 2049, 4127, 30_000, 30_001, 100_003)
+
+
+def _same_as_numpy(seeds: range) -> int:
+    """How many (seed, size) pairs differ from ``rng.random``, in the doubles or the state."""
+    wrong = 0
+    for seed in seeds:
+        for n in SIZES:
+            ours, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+            ours.random(seed % 5)  # states other than a fresh seed's
+            numpys.random(seed % 5)
+            same = np.array_equal(uniform(ours, n), numpys.random(n))
+            wrong += not (same and ours.bit_generator.state == numpys.bit_generator.state)
+    return wrong
+
+
+def test_the_fill_is_numpys_with_the_loop_this_cpu_takes():
+    assert _same_as_numpy(range(12)) == 0
+
+
+def test_numbas_own_loop_when_the_environment_asks_for_it():
+    # a fresh process reads UAVBENCH_FILL at import: kind() is 0 and numba's loop fills
+    code = ("import numpy as np\n"
+            "from uavbench.algorithms import pcg_blocks\n"
+            "from uavbench.algorithms.uniform import uniform\n"
+            "wrong = 0\n"
+            f"for seed in range(12, 18):\n"
+            f"    for n in {SIZES!r}:\n"
+            "        a, b = np.random.default_rng(seed), np.random.default_rng(seed)\n"
+            "        same = np.array_equal(uniform(a, n), b.random(n))\n"
+            "        wrong += not (same and a.bit_generator.state == b.bit_generator.state)\n"
+            "print(pcg_blocks.ACTIVE, wrong)\n")
+    env = {**os.environ, "UAVBENCH_FILL": "numba"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, check=True)
+    assert done.stdout.split() == ["False", "0"]
+
+
+def test_a_strided_output_takes_numbas_loop():
+    # the IFMA loop stores whole vectors: a view with gaps is filled element by element
+    rng, numpys = np.random.default_rng(3), np.random.default_rng(3)
+    words = _state_words(rng.bit_generator)
+    buffer = np.full(2 * 4096, -1.0)
+    _fill_lanes(buffer[::2], words)
+    assert np.array_equal(buffer[::2], numpys.random(4096))
+    assert np.all(buffer[1::2] == -1.0)  # nothing written between
+    assert rng.bit_generator.state == numpys.bit_generator.state
+
+
+@pytest.mark.skipif(not pcg_blocks.ACTIVE, reason="this CPU has no AVX-512 IFMA")
+def test_the_ifma_blocks_step_every_chain_as_the_lcg_does():
+    # called directly: blocks 1 .. count - 1 of 32 chains, and the chains' last states
+    fill = ctypes.CFUNCTYPE(None, *[ctypes.c_int64] * 4, *[ctypes.c_uint64] * 4)(
+        ctypes.cast(ll.address_of_symbol(pcg_blocks.NAME), ctypes.c_void_p).value)
+    a, mask, lanes = (2549297995355413924 << 64) + 4865540595714422341, (1 << 128) - 1, 32
+    inc = (0x5851F42D4C957F2D << 64) | 0x14057B7EF767814F  # an odd increment
+    states = [(0xDA3E39CB94B95BDB << 64) + 12345]
+    for _ in range(lanes - 1):
+        states.append((a * states[-1] + inc) & mask)
+    hi = np.array([s >> 64 for s in states], dtype=np.uint64)
+    lo = np.array([s & ((1 << 64) - 1) for s in states], dtype=np.uint64)
+    step_a = pow(a, lanes, 1 << 128)
+    step_c = (inc * sum(pow(a, k, 1 << 128) for k in range(lanes))) & mask
+    count, out = 7, np.full(7 * lanes, -1.0)
+    fill(out.ctypes.data, count, hi.ctypes.data, lo.ctypes.data, step_a >> 64,
+         step_a & ((1 << 64) - 1), step_c >> 64, step_c & ((1 << 64) - 1))
+    single = states[0]  # a^L, c_L: L single steps of the LCG
+    for _ in range(lanes):
+        single = (a * single + inc) & mask
+    assert single == (step_a * states[0] + step_c) & mask
+    expected, chain = [], list(states)
+    for _ in range(1, count):
+        chain = [(step_a * s + step_c) & mask for s in chain]
+        for s in chain:  # XSL-RR, then numpy's double
+            h, low = s >> 64, s & ((1 << 64) - 1)
+            v, rot = h ^ low, h >> 58
+            x = ((v >> rot) | (v << ((64 - rot) & 63))) & ((1 << 64) - 1)
+            expected.append((x >> 11) * 2.0 ** -53)
+    assert np.all(out[:lanes] == -1.0)  # block 0 is the caller's
+    assert np.array_equal(out[lanes:], np.array(expected))
+    assert [(int(h) << 64) | int(low) for h, low in zip(hi, lo, strict=True)] == chain
+
+
+def test_the_cpu_check_and_the_ir():
+    assert pcg_blocks.supported("+avx2,+avx512f,+avx512ifma,+fma")
+    assert not pcg_blocks.supported("+avx2,+avx512f,-avx512ifma")
+    assert not pcg_blocks.supported("+avx2,+fma")
+    ifma, plain = pcg_blocks.module_ir(True), pcg_blocks.module_ir(False)
+    assert "vpmadd52l" in ifma and "vpmadd52h" in ifma and '"prefer-vector-width"="512"' in ifma
+    assert "vpmadd52" not in plain and "ret i64 0" in plain
+    for text in (ifma, plain):
+        ll.parse_assembly(text).verify()
+
+
+def test_the_environment_turns_the_loop_off(monkeypatch):
+    monkeypatch.setenv("UAVBENCH_FILL", "numba")
+    assert not pcg_blocks.supported("+avx512f,+avx512ifma")
