@@ -9,8 +9,10 @@ would keep the old callee, and a sweep would price with a cost the source no lon
 Here every kernel's cache stamp also covers the source of every file in ``KERNEL_FILES``:
 any change to any of them recompiles all of them. The stamp is numba's own (the sha256 of
 the defining file) combined with those files' sha256; a kernel file outside the list is
-refused at decoration, and tests/test_layout.py checks that the list names exactly the files
-that compile with ``cache=True``. Import ``njit`` from here, never from numba, in a kernel.
+refused at decoration, and tests/test_jit.py checks that the list names exactly the files
+that compile with ``cache=True``. ``LINKED_FILES`` are stamped too: code the kernels call by
+symbol (``algorithms/pcg_blocks.py``, compiled by LLVM apart), whose signature a cached
+caller must match. Import ``njit`` from here, never from numba, in a kernel.
 """
 
 from __future__ import annotations
@@ -36,18 +38,20 @@ KERNEL_FILES = (
     "algorithms/uniform.py",
     "problems/terrain/kernel.py",
 )
+LINKED_FILES = ("algorithms/pcg_blocks.py",)  # called by symbol from the kernels
 
 
 def kernels_digest() -> bytes:
-    """sha256 over the sources of every kernel file (each file's numba hash, in order)."""
-    stats = tuple((ROOT / name).stat() for name in KERNEL_FILES)
+    """sha256 over the sources of every kernel and linked file (each file's hash, in
+    order)."""
+    stats = tuple((ROOT / name).stat() for name in KERNEL_FILES + LINKED_FILES)
     return _digest(tuple((s.st_mtime_ns, s.st_size) for s in stats))
 
 
 @functools.lru_cache(maxsize=8)
 def _digest(stamps: tuple) -> bytes:  # keyed on the files' times and sizes, as numba's hash
     total = hashlib.sha256()
-    for name in KERNEL_FILES:
+    for name in KERNEL_FILES + LINKED_FILES:
         total.update(hashlib.sha256((ROOT / name).read_bytes()).digest())
     return total.digest()
 

@@ -48,3 +48,19 @@ def test_a_cached_kernel_outside_the_list_is_refused():
     with pytest.raises(ValueError, match="not in KERNEL_FILES"):
         jit.njit(cache=True)(stray)
     assert jit.njit(stray)(3) == 3  # without a cache, any function compiles
+
+
+def test_the_stamp_covers_the_code_the_kernels_link_by_symbol(tmp_path, monkeypatch):
+    # pcg_blocks.py is compiled by LLVM apart and called by name: its source is stamped
+    assert "algorithms/pcg_blocks.py" in jit.LINKED_FILES
+    for name in jit.LINKED_FILES:
+        assert "cache=True" not in (ROOT / name).read_text(encoding="utf-8")
+    copy = tmp_path / "tree"
+    for name in jit.KERNEL_FILES + jit.LINKED_FILES:
+        (copy / name).parent.mkdir(parents=True, exist_ok=True)
+        (copy / name).write_bytes((ROOT / name).read_bytes())
+    monkeypatch.setattr(jit, "ROOT", copy)
+    before = jit.kernels_digest()
+    linked = copy / jit.LINKED_FILES[0]
+    linked.write_text(linked.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+    assert jit.kernels_digest() != before
