@@ -13,8 +13,9 @@ takes nine fused multiply-adds and a carry pass (about 27 operations for 8 doubl
     r2 = c2 + hi(s0 a1) + hi(s1 a0) + lo(s0 a2) + lo(s1 a1) + lo(s2 a0)   (mod 2^24)
 
 then r1 += r0 >> 52, r2 += r1 >> 52, and r0, r1 masked to 52 bits (r2's bits above 24
-weigh 2^128 or more: they never reach a lower bit, and the shifts that read r2 drop them). The arithmetic is exact, so the
-doubles are the same; 30,000 take 0.67-0.73 against 1.0 ns each on the 2-core VM.
+weigh 2^128 or more: they never reach a lower bit, and the shifts that read r2 drop them).
+The arithmetic is exact, so the doubles are the same; 30,000 take 0.51-0.53 against 1.0 ns
+each through ``uniform.uniform`` on the 2-core VM (Intel Xeon with AVX-512 IFMA).
 
 numba cannot set the vector width or the target features of one function, so the loop is
 written here in LLVM IR (``llvmlite.ir``), compiled by its own MCJIT engine with 512-bit
@@ -172,20 +173,28 @@ def _ifma_loop(module: ir.Module, fn: ir.Function) -> None:
     b.ret_void()
 
 
-def _register() -> ll.ExecutionEngine:
-    """Compile the module for this CPU and register its two symbols (once per process)."""
+def _machine() -> ll.TargetMachine:
     ll.initialize_native_target()
     ll.initialize_native_asmprinter()
-    ifma = supported()
-    module = ll.parse_assembly(module_ir(ifma))
-    module.verify()
-    machine = ll.Target.from_default_triple().create_target_machine(
+    return ll.Target.from_default_triple().create_target_machine(
         cpu=ll.get_host_cpu_name(), features=ll.get_host_cpu_features().flatten(), opt=3)
-    engine = ll.create_mcjit_compiler(module, machine)
+
+
+def _register() -> ll.ExecutionEngine:
+    """Compile the module for this CPU and register its two symbols (once per process)."""
+    module = ll.parse_assembly(module_ir(supported()))
+    module.verify()
+    engine = ll.create_mcjit_compiler(module, _machine())
     engine.finalize_object()
     for name in (NAME, KIND):
         ll.add_symbol(name, engine.get_function_address(name))
     return engine
+
+
+def object_code() -> bytes:
+    """This process's module as an ELF object (the same IR and machine as the registered
+    code), for ``uavbench bench-profile``'s map of function sizes."""
+    return _machine().emit_object(ll.parse_assembly(module_ir(supported())))
 
 
 _ENGINE = _register()  # kept alive: the registered addresses are its code

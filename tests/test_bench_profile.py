@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import llvmlite.binding as ll
 import numba
 import numpy as np
 import pytest
@@ -62,3 +63,13 @@ def test_an_unknown_algorithm_or_a_missing_perf_is_one_line_and_exit_2(capsys, m
     assert stop.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "perf not found" in err[0]
+
+
+def test_the_map_names_the_fills_ifma_blocks_compiled_apart():
+    from uavbench.algorithms import pcg_blocks
+
+    entries = {name: (address, size) for address, size, name in profile.linked_entries()}
+    assert set(entries) == {pcg_blocks.NAME, pcg_blocks.KIND}
+    address, size = entries[pcg_blocks.NAME]
+    assert size > 0 and address == ll.address_of_symbol(pcg_blocks.NAME)
+    assert {name for _, _, name in profile.perf_map_entries()} >= set(entries)

@@ -75,7 +75,22 @@ def perf_map_entries() -> list[tuple[int, int, str]]:
                 address = library.get_pointer_to_function(name)
                 if address:
                     entries.append((address, size, name))
-    return sorted(set(entries))
+    return sorted(set(entries + linked_entries()))
+
+
+def linked_entries() -> list[tuple[int, int, str]]:
+    """(address, size, name) of the code the kernels call by symbol (``pcg_blocks``: the
+    uniform fill's IFMA blocks), compiled by LLVM apart from numba."""
+    import llvmlite.binding as ll
+
+    from uavbench.algorithms import pcg_blocks
+
+    found = []
+    for name, size in elf_functions(pcg_blocks.object_code()):
+        address = ll.address_of_symbol(name)
+        if address:
+            found.append((address, size, name))
+    return found
 
 
 def readable(name: str) -> str:
