@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavbench.algorithms import ALGORITHMS
+from uavbench.algorithms import ALGORITHMS, pcg_blocks
 from uavbench.algorithms.uniform import uniform, words_between
 from uavbench.checks import ArgumentParser
 from uavbench.experiments.runner import Budget, run
@@ -103,8 +103,10 @@ def machine() -> str:
             versions.append(f"{package} {metadata.version(package)}")
         except metadata.PackageNotFoundError:
             versions.append(f"{package} absent")
+    fill = "AVX-512 IFMA (pcg_blocks)" if pcg_blocks.ACTIVE else "numba's loop"
     return (f"machine: {cpu}, {cores} cores, Python {platform.python_version()}, "
-            f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}")
+            f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}"
+            f"\nuniform fill: {fill}")
 
 
 def timed(fn, *args):
@@ -240,6 +242,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
         rows.append((algorithm.label, wall, told_wall, swept, told, alone, words, same))
         per_word = min(per_word, draw_time())  # the VM's speed moves: its best moment
+    fill = "its blocks in AVX-512 IFMA" if pcg_blocks.ACTIVE else "numba's loop"
     for label, wall, told_wall, swept, told, alone, words, same in rows:
         drawing = words * per_word
         print(f"  {label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
@@ -247,14 +250,15 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
               f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
               f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
-    print("  ask/tell: the same run without the compiled loops (every algorithm but GA runs its"
+    print("  ask/tell: the same run without the compiled loops (every algorithm runs its"
           " iterations\n  in one compiled loop, its sweeps: algorithms/*_kernel.py);"
           " ratio = ask/tell wall / wall. in cost: the run's\n  evaluations priced again"
           " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
           "  wall time; the rest is the optimizer's own work. draws: the run's random numbers"
           f" (64-bit PCG64\n  outputs, counted from the generator's states) at {per_word * 1e9:.2f}"
           " ns each, the best of this process's\n  compiled uniform stream"
-          " (algorithms/uniform.py; a normal or an integer costs more), as a share of\n"
+          f" (algorithms/uniform.py, {fill}; a normal or an integer costs more), as a"
+          " share of\n"
           "  the wall time; ceiling: the in cost share if the optimizer did nothing but draw"
           " them,\n  cost / (cost + draws): numbers pinned to numpy's stream cannot go above it."
           "\n  discarded: rows moved"
