@@ -55,9 +55,12 @@ def supported(features: str | None = None) -> bool:
     the environment leaves the fill to this loop (``UAVBENCH_FILL`` is not ``numba``)."""
     if os.environ.get("UAVBENCH_FILL", "") == "numba":
         return False
-    found = set((features if features is not None
-                 else ll.get_host_cpu_features().flatten()).split(","))
-    return {"+avx512f", "+avx512ifma"} <= found
+    if features is None:
+        try:
+            features = ll.get_host_cpu_features().flatten()
+        except RuntimeError:  # LLVM cannot read this CPU's features: numba's loop
+            return False
+    return {"+avx512f", "+avx512ifma"} <= set(features.split(","))
 
 
 def module_ir(ifma: bool) -> str:
@@ -174,10 +177,15 @@ def _ifma_loop(module: ir.Module, fn: ir.Function) -> None:
 
 
 def _machine() -> ll.TargetMachine:
+    """LLVM's machine for this CPU (its name and, where LLVM can read them, its features)."""
     ll.initialize_native_target()
     ll.initialize_native_asmprinter()
+    try:
+        features = ll.get_host_cpu_features().flatten()
+    except RuntimeError:
+        features = ""
     return ll.Target.from_default_triple().create_target_machine(
-        cpu=ll.get_host_cpu_name(), features=ll.get_host_cpu_features().flatten(), opt=3)
+        cpu=ll.get_host_cpu_name(), features=features, opt=3)
 
 
 def _register() -> ll.ExecutionEngine:

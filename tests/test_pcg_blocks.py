@@ -109,6 +109,15 @@ def test_the_cpu_check_and_the_ir():
         ll.parse_assembly(text).verify()
 
 
+def test_a_cpu_whose_features_llvm_cannot_read_takes_numbas_loop(monkeypatch):
+    def unreadable():
+        raise RuntimeError("failed to get host cpu features")
+
+    monkeypatch.setattr(ll, "get_host_cpu_features", unreadable)
+    assert not pcg_blocks.supported()
+    assert pcg_blocks._machine() is not None  # the plain module still compiles
+
+
 def test_the_environment_turns_the_loop_off(monkeypatch):
     monkeypatch.setenv("UAVBENCH_FILL", "numba")
     assert not pcg_blocks.supported("+avx512f,+avx512ifma")
