@@ -29,7 +29,7 @@ import numpy as np
 from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
-from uavbench.algorithms.numpy_float import np_clip, stable_argsort, vector_sum
+from uavbench.algorithms.numpy_float import copy_row, np_clip, stable_argsort, vector_sum
 from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double, shuffle_kernel
 from uavbench.jit import njit
@@ -74,14 +74,23 @@ def level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, 
     """
     n, dim = X.shape
     m = n - size
-    members = np.empty(m, dtype=np.int64)
-    Vnext, Xn = V.copy(), np.empty((m, dim))
-    for j in range(m):
+    members, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, dim))
+    level_move_into(X, Vnext, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower,
+                    upper, members, Xn)
+    return members, Vnext, Xn
+
+
+@njit(cache=True)
+def level_move_into(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper,
+                    members, Xn):
+    """``level_move`` into the caller's arrays: each learner's velocity in place in V (a
+    learner reads only its own row of V, once, before writing it), the learners into
+    members[:m] and their new positions into Xn[:m], m = N - LS."""
+    for j in range(X.shape[0] - size):
         k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
         i = order[size + j]
         members[j] = i
-        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, Vnext, Xn)
-    return members, Vnext, Xn
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, V, Xn)
 
 
 @njit(cache=True)
@@ -90,24 +99,36 @@ def drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2, w, phi,
     generator's words (``uniform.stream``): q1, q2, l1, l2, m1, m2, then r1, r2, r3."""
     n, dim = X.shape
     m = n - size
-    q1, q2, l1, l2 = (np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64),
-                      np.empty(m, np.int64))
-    m1, m2 = np.empty(m, np.int64), np.empty(m, np.int64)
+    members, Vnext, Xn = np.empty(m, dtype=np.int64), V.copy(), np.empty((m, dim))
+    drawn_level_move_into(words, buffer, X, Vnext, order, size, nl, high1, high2, w, phi,
+                          lower, upper, np.empty((6, m), np.int64), np.empty(3 * m * dim),
+                          members, Xn)
+    return members, Vnext, Xn
+
+
+@njit(cache=True)
+def drawn_level_move_into(words, buffer, X, V, order, size, nl, high1, high2, w, phi, lower,
+                          upper, draws, numbers, members, Xn):
+    """``drawn_level_move`` into the caller's arrays (``level_move_into``'s), its draws into
+    ``draws`` (6, >= m) and ``numbers`` (>= 3 m D): a run's loop allocates them once."""
+    n, dim = X.shape
+    m = n - size
     for j in range(m):
-        q1[j] = below(words, buffer, size)
+        draws[0, j] = below(words, buffer, size)
     for j in range(m):
-        q2[j] = below(words, buffer, size - 1)
+        draws[1, j] = below(words, buffer, size - 1)
     for j in range(m):
-        l1[j] = below(words, buffer, high1[j])
+        draws[2, j] = below(words, buffer, high1[j])
     for j in range(m):
-        l2[j] = below(words, buffer, high2[j])
+        draws[3, j] = below(words, buffer, high2[j])
     for j in range(m):
-        m1[j] = below(words, buffer, size)
+        draws[4, j] = below(words, buffer, size)
     for j in range(m):
-        m2[j] = below(words, buffer, size)
-    R = np.empty((3, m, dim))
-    _fill_words(R.reshape(-1), words)
-    return level_move(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lower, upper)
+        draws[5, j] = below(words, buffer, size)
+    R = numbers[:3 * m * dim]
+    _fill_words(R, words)
+    level_move_into(X, V, order, size, nl, draws[0], draws[1], draws[2], draws[3], draws[4],
+                    draws[5], R.reshape((3, m, dim)), w, phi, lower, upper, members, Xn)
 
 
 @njit(cache=True)
@@ -189,6 +210,14 @@ def absorb(X, J, rows, Xr, Jr):
             P[i, d] = Xr[j, d]
         F[i] = Jr[j]
     return P, F
+
+
+@njit(cache=True)
+def absorb_into(X, J, rows, Xr, Jr):
+    """``absorb`` in place: rows ``rows`` of (X, J) replaced by (Xr, Jr)."""
+    for j in range(rows.shape[0]):
+        copy_row(X, rows[j], Xr, j)
+        J[rows[j]] = Jr[j]
 
 
 @njit(cache=True)
@@ -344,19 +373,28 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
     """LL-PSO generations in one loop, each ``llso.sweep``'s: NL by roulette on
     exp(pressure r_k) (numpy's exp, called from here: numba's could round otherwise; the
     draw 1 - U as ``choose_level``'s), the stable order of the costs, ``drawn_level_move``,
-    ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping.
+    ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping. It moves its
+    own copies of X, V and fitness in place (``drawn_level_move_into``, ``absorb_into``) and
+    prices the learners into ``costs``, with its work arrays allocated once.
 
     Runs ``iterations`` generations, or fewer when ``evaluations`` (>= 0) rows are priced
     first (the generation that reaches them ends the loop). ``params`` = (pressure, phi,
     damping, harmonised); ``records`` is updated in place. Returns (X, V, fitness, records,
     best_x, best_f, w, nl, done, finite, costs (all rows, in order), rows (done,), bests
     (done,)), ``nl`` the last NL; ``finite`` False when a learner's move was not finite
-    (that generation not returned: the caller refuses it).
+    (the caller refuses the run; the velocities returned then hold that generation's moves).
     """
     pressure, phi, damping, harmonised = params
     n, dim = X.shape
     costs, rows, bests = np.empty(iterations * n), np.empty(iterations, np.int64), \
         np.empty(iterations)
+    # the loop's own copies, moved in place; its work arrays, allocated once (the most
+    # learners: the largest NL of the pool)
+    X, V, fitness = X.copy(), V.copy(), fitness.copy()
+    most = n - n // pool.max()
+    draws, numbers = np.empty((6, most), np.int64), np.empty(3 * most * dim)
+    members_all, Xn_all = np.empty(most, np.int64), np.empty((most, dim))
+    high1, high2 = np.empty(most, np.int64), np.empty(most, np.int64)
     priced, nl = 0, 0
     for t in range(iterations):
         # NL by roulette (docs/fidelity.md §L2, step 1)
@@ -368,17 +406,20 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
         # the levels: the stable ascending order, LS ranks each (step 2)
         order = stable_argsort(fitness)
         size = n // nl
-        high1, high2 = np.empty(n - size, np.int64), np.empty(n - size, np.int64)
-        for j in range(n - size):  # ``llso.level_highs``
+        m = n - size
+        for j in range(m):  # ``llso.level_highs``
             level = min((size + j) // size, nl - 1) + 1
             high1[j], high2[j] = max(level - 1, 1), max(level - 2, 1)
-        # levels NL..2 learn (steps 3-4); the learners priced and absorbed
-        members, Vn, Xn = drawn_level_move(words, buffer, X, V, order, size, nl, high1, high2,
-                                           w if harmonised else 1.0, phi, lower, upper)
-        P, J, f, finite = price_absorb(X, fitness, members, Xn, kernel)
-        if not finite:
+        # levels NL..2 learn (steps 3-4, their velocities in place); priced and absorbed
+        members, Xn = members_all[:m], Xn_all[:m]
+        drawn_level_move_into(words, buffer, X, V, order, size, nl, high1, high2,
+                              w if harmonised else 1.0, phi, lower, upper, draws, numbers,
+                              members, Xn)
+        f = costs[priced:priced + m]
+        if not cost_swarm(Xn, f, *kernel):
             return X, V, fitness, records, best_x, best_f, w, nl, t, False, costs[:priced], \
                 rows[:t], bests[:t]
+        absorb_into(X, fitness, members, Xn, f)
         # the best so far (strict "<"; §L7), then r_k of the chosen k (step 5, §L6)
         previous = best_f
         first = first_least(f)
@@ -386,10 +427,8 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
             best_f = f[first]
             best_x = Xn[first].copy()
         records[k] = relative_improvement(previous, best_f)
-        X, V, fitness = P, Vn, J
-        costs[priced:priced + f.shape[0]] = f
-        priced += f.shape[0]
-        rows[t], bests[t] = f.shape[0], best_f
+        priced += m
+        rows[t], bests[t] = m, best_f
         w = w * damping
         if 0 <= evaluations <= priced:
             return X, V, fitness, records, best_x, best_f, w, nl, t + 1, True, \
