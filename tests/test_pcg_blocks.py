@@ -41,7 +41,7 @@ def test_numbas_own_loop_when_the_environment_asks_for_it():
             "from uavbench.algorithms import pcg_blocks\n"
             "from uavbench.algorithms.uniform import uniform\n"
             "wrong = 0\n"
-            f"for seed in range(12, 18):\n"
+            "for seed in range(12, 18):\n"
             f"    for n in {SIZES!r}:\n"
             "        a, b = np.random.default_rng(seed), np.random.default_rng(seed)\n"
             "        same = np.array_equal(uniform(a, n), b.random(n))\n"
