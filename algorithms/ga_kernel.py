@@ -18,7 +18,7 @@ import numpy as np
 from numba import objmode
 
 from uavbench.algorithms.normal import standard_normal_kernel
-from uavbench.algorithms.numpy_float import np_clip, stable_argsort, vector_sum
+from uavbench.algorithms.numpy_float import np_clip, numpy_exp, stable_argsort, vector_sum
 from uavbench.algorithms.uniform import _fill_words, integers_kernel, next_double
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
@@ -208,12 +208,6 @@ def _finite_max(f, worst):
         if f[k] > worst and f[k] < np.inf:
             worst = f[k]
     return worst
-
-
-def numpy_exp(x: np.ndarray) -> np.ndarray:
-    """numpy's exp, for ``ga_terrain_run`` (through numba's objmode): the roulette weights
-    are numpy's, to the last bit."""
-    return np.exp(x)
 
 
 @njit(cache=True)

@@ -11,6 +11,9 @@ as ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) and then the rest, above 12
 two halves, the first a multiple of 8. The kernels of the optimizers (Weiszfeld's weights,
 SHADE's Lehmer means, LL-PSO's level roulette) sum through it; tested against ``np.sum`` in
 tests/test_numpy_float.py.
+
+``numpy_exp`` is numpy's own exp, for the compiled loops to call through numba's objmode
+where a weight must be numpy's to the last bit (LL-PSO's levels, GA's roulette).
 """
 
 from __future__ import annotations
@@ -165,3 +168,11 @@ def stable_argsort(values):
         order, other = other, order
         keys, other_keys = other_keys, keys
     return order
+
+
+def numpy_exp(x: np.ndarray) -> np.ndarray:
+    """numpy's exp (its SIMD loop, whose last bit numba's exp need not share), for compiled
+    loops through numba's objmode (LL-PSO's level roulette, GA's roulette weights): a
+    vanishing weight is exactly 0, without a warning."""
+    with np.errstate(under="ignore"):
+        return np.exp(x)

@@ -29,7 +29,13 @@ import numpy as np
 from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
-from uavbench.algorithms.numpy_float import copy_row, np_clip, stable_argsort, vector_sum
+from uavbench.algorithms.numpy_float import (
+    copy_row,
+    np_clip,
+    numpy_exp,
+    stable_argsort,
+    vector_sum,
+)
 from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double, shuffle_kernel
 from uavbench.jit import njit
@@ -204,11 +210,7 @@ def half_means(X, first, second):
 def absorb(X, J, rows, Xr, Jr):
     """Copies of (X, J) with rows ``rows`` replaced by (Xr, Jr) (the tell's scatter)."""
     P, F = X.copy(), J.copy()
-    for j in range(rows.shape[0]):
-        i = rows[j]
-        for d in range(X.shape[1]):
-            P[i, d] = Xr[j, d]
-        F[i] = Jr[j]
+    absorb_into(P, F, rows, Xr, Jr)
     return P, F
 
 
@@ -348,13 +350,6 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
         bests[t] = best_f
         w = w * damping
     return X, V, fitness, first, second, best_x, best_f, w, iterations, True, costs, bests
-
-
-def numpy_exp(x: np.ndarray) -> np.ndarray:
-    """numpy's exp, for ``level_terrain_run`` (through numba's objmode): a vanishing weight is
-    exactly 0."""
-    with np.errstate(under="ignore"):
-        return np.exp(x)
 
 
 @njit(cache=True)
