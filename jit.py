@@ -33,6 +33,7 @@ KERNEL_FILES = (
     "algorithms/normal.py",
     "algorithms/numpy_float.py",
     "algorithms/pso_kernel.py",
+    "algorithms/redraw_kernel.py",
     "algorithms/shade_kernel.py",
     "algorithms/swarm_kernel.py",
     "algorithms/uniform.py",

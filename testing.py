@@ -14,10 +14,11 @@ Each rule runs the optimizer through the suite's own runner on a small box-bound
 ``ContractError`` (an ``AssertionError``) naming the broken rule. The rules, in order
 (``RULES``): interface, shapes, bounds, counted evaluations, monotone best, one iterate =
 one iteration, infeasible start, same seed same history, different seeds differ, no global
-random state, budget respected, and for an optimizer with the optional ``sweep`` or
-``sweeps`` (one or many whole iterations priced through a problem's compiled cost),
-compiled loops: its run on the embedded terrain E1 (spherical paths) with them is the same
-run asked and told (curve, best, evaluations, the generator's state).
+random state, budget respected, and for an optimizer with the optional ``sweep``,
+``sweeps`` (one or many whole iterations priced through a problem's compiled cost) or
+``redraws`` (the initial redraws in one compiled loop), compiled loops: its run on the
+embedded terrain E1 (spherical paths) with them is the same run asked and told (curve,
+best, evaluations, the generator's state).
 """
 
 from __future__ import annotations
@@ -260,10 +261,10 @@ def _check_budget(go: Callable, reference: RunResult) -> None:
 
 def _check_compiled_loops(algorithm: Algorithm, params: Any, seed: int,
                           iterations: int) -> None:
-    """With a ``sweep`` or ``sweeps``: the run through the terrain problem's compiled cost
-    (``row_kernels=True``) must be the run asked and told, over at least 40 iterations (the
-    curves of shorter runs may not have moved yet)."""
-    if getattr(algorithm, "sweep", None) is None and getattr(algorithm, "sweeps", None) is None:
+    """With a ``sweep``, ``sweeps`` or ``redraws``: the run through the terrain problem's
+    compiled cost (``row_kernels=True``) must be the run asked and told, over at least 40
+    iterations (the curves of shorter runs may not have moved yet)."""
+    if all(getattr(algorithm, field, None) is None for field in ("sweep", "sweeps", "redraws")):
         return
     from uavbench.problems import build_problem
     from uavbench.problems.terrain.scenario import read_config
@@ -273,14 +274,20 @@ def _check_compiled_loops(algorithm: Algorithm, params: Any, seed: int,
     results, states = [], []
     for kernels in (False, True):
         rng = np.random.default_rng(seed)
-        results.append(_guarded(lambda rng=rng, kernels=kernels: run(
-            algorithm, params, terrain, Budget(iterations=max(iterations, 40)), rng,
-            max_redraws=1000, row_kernels=kernels)))
+        try:
+            results.append(_guarded(lambda rng=rng, kernels=kernels: run(
+                algorithm, params, terrain, Budget(iterations=max(iterations, 40)), rng,
+                max_redraws=1000, row_kernels=kernels)))
+        except ValueError as error:  # the runner's check of redraws against init
+            if "redraws" not in str(error):
+                raise
+            raise ContractError("compiled loops", str(error)) from None
         states.append(rng.bit_generator.state)
     told, looped = results
     if not (_same(told, looped) and told.best_f == looped.best_f and states[0] == states[1]):
         raise ContractError("compiled loops", "the run through the problem's compiled cost "
-                            "(sweep / sweeps, row_kernels=True) is not the run asked and told "
+                            "(sweep / sweeps / redraws, row_kernels=True) is not the run asked "
+                            "and told "
                             "(curve, best, evaluations or the generator's draws differ)")
 
 

@@ -26,6 +26,7 @@ from uavbench.algorithms.base import (
     StateBase,
     Sweeps,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     first_best,
@@ -216,4 +217,5 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
 
 
 ALGORITHM = Algorithm(name="acvdepso", label="ACVDEPSO (reconstructed)", Params=Params,
-                      init=init, ask=ask, tell=tell, reconstructed=True, sweeps=sweeps)
+                      init=init, ask=ask, tell=tell, reconstructed=True, sweeps=sweeps,
+                      redraws=box_redraws(pso.initial_draws))

@@ -98,6 +98,12 @@ class Algorithm:
     # optional: sweeps(params, state, rng, row_kernel, iterations, evaluations) -> Sweeps |
     # None, ``sweep`` repeated in one compiled loop until either budget left is reached
     sweeps: Callable[..., Any] | None = None
+    # optional: redraws(params, lower, upper, rng, row_kernel, attempts) -> (costs, X,
+    # generator state after init) | None, the protocol's initial redraws in one compiled
+    # loop (``box_redraws``): up to ``attempts`` populations drawn as ``init`` draws them and
+    # priced through the problem's compiled cost until one is finite, rng left where
+    # ``init`` draws the last (X)
+    redraws: Callable[..., Any] | None = None
 
 
 # what ``sweeps`` returns: (state, every cost in order, the rows priced in each iteration,
@@ -123,6 +129,46 @@ def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarra
     from uavbench.algorithms.uniform import uniform_box  # numba loads on first use
 
     return uniform_box(rng, lower, upper, n)
+
+
+def population_draws(params: Any, dim: int) -> tuple[int, int]:
+    """For ``box_redraws``: ``init`` draws ``params.population_size`` positions, nothing
+    else."""
+    return params.population_size, 0
+
+
+def box_redraws(draws: Callable[[Any, int], tuple[int, int]]) -> Callable[..., Any]:
+    """The ``redraws`` of an algorithm whose ``init`` draws ``uniform_in_box(rng, lower,
+    upper, n)`` and then ``after`` more 64-bit outputs (uniform doubles), and nothing else:
+    ``(n, after) = draws(params, D)``. It runs ``redraw_kernel.box_redraws`` on the
+    generator's words; None (the runner redraws through ``init`` and ``evaluate``) for
+    another kernel than the terrain problem's or another generator than PCG64. Returns
+    (every cost priced, the last population, the generator's ``state`` once ``init`` has
+    drawn it): the runner checks that ``init`` draws that population and stops there."""
+
+    def redraws(params: Any, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator,
+                row_kernel: tuple[str, tuple], attempts: int) -> tuple | None:
+        from uavbench.algorithms import redraw_kernel  # numba loads on first use
+        from uavbench.algorithms.uniform import _state_words
+
+        name, args = row_kernel
+        pcg = type(rng.bit_generator) is np.random.PCG64
+        words = _state_words(rng.bit_generator) if pcg else None
+        if name != "terrain" or words is None:
+            return None
+        n, after = draws(params, lower.shape[0])
+        costs, X, end, priced = redraw_kernel.box_redraws(
+            words, np.ascontiguousarray(lower, dtype=np.float64),
+            np.ascontiguousarray(upper, dtype=np.float64), int(n), int(after), int(attempts),
+            args)
+        if not priced:
+            return None
+        state = rng.bit_generator.state  # (lo, hi) words: numpy's 128-bit state, increment
+        state["state"] = {"state": (int(end[1]) << 64) | int(end[0]),
+                          "inc": (int(end[3]) << 64) | int(end[2])}
+        return costs, X, state
+
+    return redraws
 
 
 def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

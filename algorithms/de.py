@@ -34,10 +34,12 @@ from uavbench.algorithms.base import (
     StateBase,
     Sweeps,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     first_best,
     iterations_left,
+    population_draws,
     uniform_in_box,
 )
 from uavbench.algorithms.uniform import integers, stream, uniform, uniform_between
@@ -326,4 +328,4 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
 
 
 ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps)
+                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(population_draws))

@@ -127,4 +127,4 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
 
 
 ALGORITHM = Algorithm(name="fwlpso", label="FWL-PSO", Params=Params, init=init, ask=ask,
-                      tell=tell, sweep=sweep, sweeps=sweeps)
+                      tell=tell, sweep=sweep, sweeps=sweeps, redraws=pso.ALGORITHM.redraws)

@@ -26,9 +26,11 @@ from uavbench.algorithms.base import (
     StateBase,
     Sweeps,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     iterations_left,
+    population_draws,
     stable_order,
     uniform_in_box,
 )
@@ -295,4 +297,4 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
 
 
 ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell,
-                      sweeps=sweeps)
+                      sweeps=sweeps, redraws=box_redraws(population_draws))

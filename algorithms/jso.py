@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm, Sweeps, evolve
+from uavbench.algorithms.base import Algorithm, Sweeps, box_redraws, evolve
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 OWNER = "jso"
@@ -145,5 +145,10 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
                         horizon=params.iterations)
 
 
+def initial_draws(params: Params, dim: int) -> tuple[int, int]:
+    """``init``'s draws for ``box_redraws``: N_init positions, nothing else."""
+    return initial_size(params, dim), 0
+
+
 ALGORITHM = Algorithm(name="jso", label="jSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweeps=sweeps)
+                      sweeps=sweeps, redraws=box_redraws(initial_draws))

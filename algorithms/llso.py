@@ -29,10 +29,12 @@ from uavbench.algorithms.base import (
     Sweeps,
     absorbing_sweep,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     first_best,
     iterations_left,
+    population_draws,
     stable_order,
     uniform_in_box,
 )
@@ -291,4 +293,4 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
 
 
 ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps)
+                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(population_draws))

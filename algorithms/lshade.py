@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm, Sweeps, evolve
+from uavbench.algorithms.base import Algorithm, Sweeps, box_redraws, evolve
 from uavbench.checks import check_positive_int, check_range
 
 OWNER = "lshade"
@@ -92,5 +92,11 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
                         max_evaluations=params.max_evaluations, horizon=params.iterations)
 
 
+def initial_draws(params: Params, dim: int) -> tuple[int, int]:
+    """``init``'s draws for ``box_redraws``: N_init positions, nothing else."""
+    return initial_size(params, dim), 0
+
+
 ALGORITHM = Algorithm(name="lshade", label="L-SHADE", Params=Params, init=init, ask=ask,
-                      tell=tell, sweeps=sweeps)
+                      tell=tell, sweeps=sweeps,
+                      redraws=box_redraws(initial_draws))

@@ -39,6 +39,7 @@ from uavbench.algorithms.base import (
     StateBase,
     Sweeps,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     first_best,
@@ -326,5 +327,12 @@ def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:
     return out
 
 
+def initial_draws(params: Params, dim: int) -> tuple[int, int]:
+    """``init``'s draws for ``box_redraws``: N positions, then N D uniform velocities (eq. 8)
+    or none (zero velocities)."""
+    n = params.population_size
+    return n, n * dim if params.initial_velocity == "uniform" else 0
+
+
 ALGORITHM = Algorithm(name="pso", label="PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps)
+                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(initial_draws))

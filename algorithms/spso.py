@@ -34,4 +34,4 @@ ask = pso.ask
 tell = pso.tell
 
 ALGORITHM = Algorithm(name="spso", label="SPSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=pso.sweep, sweeps=pso.sweeps)
+                      sweep=pso.sweep, sweeps=pso.sweeps, redraws=pso.ALGORITHM.redraws)

@@ -88,15 +88,30 @@ def _name(problem: Problem) -> str:
 
 
 def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Generator,
-          counter: Counter, max_redraws: int = 0) -> Any:
+          counter: Counter, max_redraws: int = 0, row_kernel: Any = None) -> Any:
     """Initialise the algorithm and tell it its first population.
 
     With ``max_redraws > 0`` the whole initial population is drawn again (the algorithm's
     own ``init``), up to that many times, until one candidate has a finite cost; every
     redraw's evaluations are counted. This suite's protocol choice (docs/fidelity.md §P9), the
-    same for every algorithm: ``initialisation.max_redraws`` in the config.
+    same for every algorithm: ``initialisation.max_redraws`` in the config. With a
+    ``row_kernel`` and an algorithm's ``redraws``, the redraws run in one compiled loop:
+    the same populations, costs, counts and generator state.
     """
     lower, upper = check_bounds(problem)
+    redraws = getattr(algorithm, "redraws", None)
+    done = None if redraws is None or row_kernel is None or max_redraws <= 0 else \
+        redraws(params, lower, upper, rng, row_kernel, max_redraws + 1)
+    if done is not None:
+        # every population's costs checked and counted here; init draws the last again
+        costs, last, after = done
+        fitness = counter.count(problem, costs, len(costs))[len(costs) - len(last):]
+        state, X = algorithm.init(params, lower, upper, rng)
+        if not np.array_equal(X, last) or rng.bit_generator.state != after:
+            raise ValueError(f"algorithm {_name(algorithm)!r}: redraws drew otherwise than "
+                             "init (another population or number of draws); redraws must "
+                             "draw as init does")
+        return algorithm.tell(params, state, X, fitness)
     for _ in range(max_redraws + 1):
         state, X = algorithm.init(params, lower, upper, rng)
         fitness = counter.evaluate(problem, X)
@@ -153,9 +168,9 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
     """
     t0 = time.perf_counter()
     counter = Counter()
-    state = start(algorithm, params, problem, rng, counter, max_redraws)
     kernel_of = getattr(problem, "row_kernel", None) if row_kernels else None
     row_kernel = kernel_of() if kernel_of is not None else None
+    state = start(algorithm, params, problem, rng, counter, max_redraws, row_kernel)
     iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
         [algorithm.best(state)[1]]
     sweeps = getattr(algorithm, "sweeps", None) if row_kernel is not None else None

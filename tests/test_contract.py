@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from uavbench.algorithms import ALGORITHMS
+from uavbench.algorithms.base import box_redraws
 from uavbench.experiments.runner import Budget, run
 from uavbench.problems import Sphere
 from uavbench.testing import RULES, ContractError, check_algorithm
@@ -64,6 +65,11 @@ def test_the_kit_names_the_rule_a_broken_copy_breaks():
 
     with pytest.raises(ContractError, match=r"^\[compiled loops\]"):
         check_algorithm(replace(algorithm, sweeps=sweeps_without_damping), _small("pso", 20),
+                        rules=["compiled loops"])
+    # redraws that leave out init's uniform velocities: init draws elsewhere
+    forgetful = box_redraws(lambda params, dim: (params.population_size, 0))
+    with pytest.raises(ContractError, match=r"^\[compiled loops\].*redraws drew otherwise"):
+        check_algorithm(replace(algorithm, redraws=forgetful), _small("pso", 20),
                         rules=["compiled loops"])
 
 
