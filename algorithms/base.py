@@ -131,16 +131,17 @@ def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarra
     return uniform_box(rng, lower, upper, n)
 
 
-def population_draws(params: Any, dim: int) -> tuple[int, int]:
+def population_draws(params: Any, dim: int) -> tuple[int, int, int]:
     """For ``box_redraws``: ``init`` draws ``params.population_size`` positions, nothing
     else."""
-    return params.population_size, 0
+    return params.population_size, 0, 0
 
 
-def box_redraws(draws: Callable[[Any, int], tuple[int, int]]) -> Callable[..., Any]:
+def box_redraws(draws: Callable[[Any, int], tuple[int, int, int]]) -> Callable[..., Any]:
     """The ``redraws`` of an algorithm whose ``init`` draws ``uniform_in_box(rng, lower,
-    upper, n)`` and then ``after`` more 64-bit outputs (uniform doubles), and nothing else:
-    ``(n, after) = draws(params, D)``. It runs ``redraw_kernel.box_redraws`` on the
+    upper, n)``, then ``after`` more 64-bit outputs (uniform doubles), then
+    ``uniform.permutation(rng, shuffled)`` (0: none), and nothing else: ``(n, after,
+    shuffled) = draws(params, D)``. It runs ``redraw_kernel.box_redraws`` on the
     generator's words; None (the runner redraws through ``init`` and ``evaluate``) for
     another kernel than the terrain problem's or another generator than PCG64. Returns
     (every cost priced, the last population, the generator's ``state`` once ``init`` has
@@ -149,21 +150,22 @@ def box_redraws(draws: Callable[[Any, int], tuple[int, int]]) -> Callable[..., A
     def redraws(params: Any, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator,
                 row_kernel: tuple[str, tuple], attempts: int) -> tuple | None:
         from uavbench.algorithms import redraw_kernel  # numba loads on first use
-        from uavbench.algorithms.uniform import _state_words
+        from uavbench.algorithms.uniform import stream
 
         name, args = row_kernel
-        pcg = type(rng.bit_generator) is np.random.PCG64
-        words = _state_words(rng.bit_generator) if pcg else None
-        if name != "terrain" or words is None:
+        found = stream(rng)
+        if name != "terrain" or found is None:
             return None
-        n, after = draws(params, lower.shape[0])
-        costs, X, end, priced = redraw_kernel.box_redraws(
-            words, np.ascontiguousarray(lower, dtype=np.float64),
-            np.ascontiguousarray(upper, dtype=np.float64), int(n), int(after), int(attempts),
-            args)
+        n, after, shuffled = draws(params, lower.shape[0])
+        costs, X, end, end_buffer, priced = redraw_kernel.box_redraws(
+            *found, np.ascontiguousarray(lower, dtype=np.float64),
+            np.ascontiguousarray(upper, dtype=np.float64), int(n), int(after), int(shuffled),
+            int(attempts), args)
         if not priced:
             return None
-        state = rng.bit_generator.state  # (lo, hi) words: numpy's 128-bit state, increment
+        # numpy's state dict: the (lo, hi) words of its 128-bit state and increment, the buffer
+        state = {**rng.bit_generator.state, "has_uint32": int(end_buffer[0]),
+                 "uinteger": int(end_buffer[1])}
         state["state"] = {"state": (int(end[1]) << 64) | int(end[0]),
                           "inc": (int(end[3]) << 64) | int(end[2])}
         return costs, X, state

@@ -92,9 +92,9 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
                         max_evaluations=params.max_evaluations, horizon=params.iterations)
 
 
-def initial_draws(params: Params, dim: int) -> tuple[int, int]:
+def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
     """``init``'s draws for ``box_redraws``: N_init positions, nothing else."""
-    return initial_size(params, dim), 0
+    return initial_size(params, dim), 0, 0
 
 
 ALGORITHM = Algorithm(name="lshade", label="L-SHADE", Params=Params, init=init, ask=ask,

@@ -327,11 +327,11 @@ def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:
     return out
 
 
-def initial_draws(params: Params, dim: int) -> tuple[int, int]:
+def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
     """``init``'s draws for ``box_redraws``: N positions, then N D uniform velocities (eq. 8)
     or none (zero velocities)."""
     n = params.population_size
-    return n, n * dim if params.initial_velocity == "uniform" else 0
+    return n, n * dim if params.initial_velocity == "uniform" else 0, 0
 
 
 ALGORITHM = Algorithm(name="pso", label="PSO", Params=Params, init=init, ask=ask, tell=tell,

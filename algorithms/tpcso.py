@@ -28,6 +28,7 @@ from uavbench.algorithms.base import (
     Sweeps,
     absorbing_sweep,
     as_bounds,
+    box_redraws,
     clip_to_box,
     evolve,
     first_best,
@@ -273,5 +274,11 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
     return state, costs.reshape(-1), np.full(done, costs.shape[1], dtype=np.int64), bests
 
 
+def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
+    """``init``'s draws for ``box_redraws``: N positions, then the halves' permutation of N."""
+    return params.population_size, 0, params.population_size
+
+
 ALGORITHM = Algorithm(name="tpcso", label="TPCSO (reconstructed)", Params=Params, init=init,
-                      ask=ask, tell=tell, reconstructed=True, sweep=sweep, sweeps=sweeps)
+                      ask=ask, tell=tell, reconstructed=True, sweep=sweep, sweeps=sweeps,
+                      redraws=box_redraws(initial_draws))

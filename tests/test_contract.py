@@ -67,7 +67,7 @@ def test_the_kit_names_the_rule_a_broken_copy_breaks():
         check_algorithm(replace(algorithm, sweeps=sweeps_without_damping), _small("pso", 20),
                         rules=["compiled loops"])
     # redraws that leave out init's uniform velocities: init draws elsewhere
-    forgetful = box_redraws(lambda params, dim: (params.population_size, 0))
+    forgetful = box_redraws(lambda params, dim: (params.population_size, 0, 0))
     with pytest.raises(ContractError, match=r"^\[compiled loops\].*redraws drew otherwise"):
         check_algorithm(replace(algorithm, redraws=forgetful), _small("pso", 20),
                         rules=["compiled loops"])

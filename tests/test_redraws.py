@@ -43,18 +43,21 @@ def _started(algorithm, params, problem, seed, max_redraws, compiled):
     return state, counter.computed, rng.bit_generator.state
 
 
+def _same(x, y) -> bool:
+    if isinstance(x, np.ndarray):
+        return isinstance(y, np.ndarray) and np.array_equal(x, y)
+    if isinstance(x, tuple):  # TPCSO's halves
+        return isinstance(y, tuple) and len(x) == len(y) and all(map(_same, x, y))
+    return x == y or (x != x and y != y)
+
+
 def _same_state(a, b) -> None:
     for field in fields(a):
-        x, y = getattr(a, field.name), getattr(b, field.name)
-        if isinstance(x, np.ndarray):
-            assert np.array_equal(x, y), field.name
-        else:
-            assert x == y or (x != x and y != y), field.name
+        assert _same(getattr(a, field.name), getattr(b, field.name)), field.name
 
 
-def test_every_builtin_but_tpcso_redraws_in_the_loop():
-    # TPCSO's init also draws its random halves (a permutation): it redraws through init
-    assert sorted(REDRAWING) == sorted(set(ALGORITHMS) - {"tpcso"})
+def test_every_builtin_redraws_in_the_loop():
+    assert sorted(REDRAWING) == sorted(ALGORITHMS)
 
 
 @pytest.mark.parametrize("key", REDRAWING)
@@ -97,9 +100,13 @@ def test_uniform_velocities_are_drawn_between_the_redraws():
 
 
 @pytest.mark.parametrize(("key", "draws"), [
-    ("de", lambda params, dim: (params.population_size, 1)),  # one output too many
-    ("de", lambda params, dim: (params.population_size + 1, 0)),  # one row too many
-    ("pso", lambda params, dim: (params.population_size, 0))])  # the velocities left out
+    ("de", lambda params, dim: (params.population_size, 1, 0)),  # one output too many
+    ("de", lambda params, dim: (params.population_size + 1, 0, 0)),  # one row too many
+    ("de", lambda params, dim: (params.population_size, 0, 5)),  # a permutation too many
+    ("pso", lambda params, dim: (params.population_size, 0, 0)),  # the velocities left out
+    ("tpcso", lambda params, dim: (params.population_size, 0, 0)),  # the halves left out
+    # the halves' permutation drawn as as many uniforms: the same words, not the buffer
+    ("tpcso", lambda params, dim: (params.population_size, params.population_size, 0))])
 def test_a_declaration_that_draws_otherwise_is_refused(key, draws):
     algorithm = ALGORITHMS[key]
     wrong, problem = replace(algorithm, redraws=box_redraws(draws)), _problem("spherical")
