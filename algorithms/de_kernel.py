@@ -158,6 +158,10 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
     x, y, z, out, work = block_scratch(dim)
     U, costs = np.empty((BLOCK, dim)), np.empty(n)
     deferred = np.empty(BLOCK, dtype=np.bool_)
+    # a deferred trial's own arrays, whole: no views made per deferred row
+    one, one_cost, x1, y1, z1, out1 = (np.empty((1, dim)), np.empty(1), np.empty((1, x.shape[1])),
+                                       np.empty((1, x.shape[1])), np.empty((1, x.shape[1])),
+                                       np.zeros((1, 5)))
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     for b in range(0, n, BLOCK):
@@ -189,11 +193,12 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
         for j in range(m):
             t = b + j
             if deferred[j]:  # a donor of this block may have been replaced: build it now
-                if not _trial_row(X, t, donors, scale, cross, lower, upper, U, j):
+                if not _trial_row(X, t, donors, scale, cross, lower, upper, one, 0):
                     return costs, best_f, False
-                price_rows(U[j:j + 1], costs[t:t + 1], x[:1], y[:1], z[:1], out[:1], work,
-                           spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
-                           variant, H, threats, zmin, zmax, cp)
+                price_rows(one, one_cost, x1, y1, z1, out1, work, spherical, start, end, ncols,
+                           nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+                costs[t] = one_cost[0]
+                copy_row(U, j, one, 0)
             f = costs[t]
             # greedy selection, in place
             if f < J[t] or (not strict and f <= J[t]):
