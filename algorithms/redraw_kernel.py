@@ -3,11 +3,11 @@
 An algorithm whose ``init`` draws only a uniform population in the box (eq. 7,
 ``base.uniform_in_box``), then a known number of further 64-bit outputs (PSO's uniform
 velocities, eq. 8) and a permutation of a known size (TPCSO's halves), declares so with
-``base.box_redraws``. The runner then draws and prices
-population after population here, on the generator's words, until one path is finite, and
-calls ``init`` once, on the state the last population began from: the same populations,
-costs and generator state as ``init`` and ``evaluate`` once per redraw (tested), without
-their Python around every redraw (the protocol's s1 runs redraw up to 47 times).
+``base.box_redraws``. The runner then draws and prices population after population here,
+on the generator's words, until one path is finite, and calls ``init`` once, on the state
+the last population began from: the same populations, costs and generator state as
+``init`` and ``evaluate`` once per redraw (tested), without their Python around every
+redraw (the protocol's s1 runs redraw up to 47 times).
 """
 
 from __future__ import annotations
@@ -30,12 +30,16 @@ def box_redraws(words, buffer, lower, upper, n, after, shuffled, attempts, kerne
     and both as they were, if a population held NaN or inf (the caller then redraws as
     ``init`` and ``evaluate`` would, and the problem refuses it)."""
     dim = lower.shape[0]
-    costs = np.empty(attempts * n)
+    costs = np.empty(min(attempts, 8) * n)  # doubled as needed: memory follows the redraws made
     X, dropped, items = np.empty((n, dim)), np.empty(after), np.empty(shuffled, np.int64)
     first, first_buffer = words.copy(), buffer.copy()
     start, start_buffer = words.copy(), buffer.copy()
     for k in range(attempts):
         start[:], start_buffer[:] = words, buffer
+        if (k + 1) * n > costs.shape[0]:
+            grown = np.empty(min(attempts, 2 * (k + 1)) * n)
+            grown[:k * n] = costs[:k * n]
+            costs = grown
         _box_words(X, lower, upper, words)  # uniform_box's pass: the same words and floats
         _fill_words(dropped, words)
         if shuffled:

@@ -95,15 +95,18 @@ def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Ge
     own ``init``), up to that many times, until one candidate has a finite cost; every
     redraw's evaluations are counted. This suite's protocol choice (docs/fidelity.md §P9), the
     same for every algorithm: ``initialisation.max_redraws`` in the config. With a
-    ``row_kernel`` and an algorithm's ``redraws``, the redraws run in one compiled loop:
-    the same populations, costs, counts and generator state.
+    ``row_kernel`` and an algorithm's ``redraws``, the redraws after the first population
+    run in one compiled loop: the same populations, costs, counts and generator state.
     """
     lower, upper = check_bounds(problem)
+    state, X = algorithm.init(params, lower, upper, rng)
+    fitness = counter.evaluate(problem, X)
     redraws = getattr(algorithm, "redraws", None)
-    done = None if redraws is None or row_kernel is None or max_redraws <= 0 else \
-        redraws(params, lower, upper, rng, row_kernel, max_redraws + 1)
+    found = bool(np.isfinite(fitness).any())
+    done = None if found or redraws is None or row_kernel is None or max_redraws <= 0 else \
+        redraws(params, lower, upper, rng, row_kernel, max_redraws)
     if done is not None:
-        # every population's costs checked and counted here; init draws the last again
+        # every redraw's costs checked and counted here; init draws the last again
         costs, last, after = done
         fitness = counter.count(problem, costs, len(costs))[len(costs) - len(last):]
         state, X = algorithm.init(params, lower, upper, rng)
@@ -112,7 +115,7 @@ def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Ge
                              "init (another population or number of draws); redraws must "
                              "draw as init does")
         return algorithm.tell(params, state, X, fitness)
-    for _ in range(max_redraws + 1):
+    for _ in range(0 if found else max_redraws):
         state, X = algorithm.init(params, lower, upper, rng)
         fitness = counter.evaluate(problem, X)
         if np.isfinite(fitness).any():

@@ -138,7 +138,8 @@ def test_the_loop_returns_every_population_s_costs():
     lower, upper = check_bounds(problem)
     rng = run_rng(1, "de", problem.name)
     costs, X, after = de.redraws(params, lower, upper, rng, problem.row_kernel(), 1001)
-    assert costs.shape[0] % 40 == 0 and costs.shape[0] >= 2 * 40
+    # more populations than the loop's first allocation holds (8): its costs grew
+    assert costs.shape[0] % 40 == 0 and costs.shape[0] > 8 * 40
     assert np.isfinite(costs[-40:]).any() and not np.isfinite(costs[:-40]).any()
     state, X0 = de.init(params, lower, upper, rng)
     assert np.array_equal(X0, X) and rng.bit_generator.state == after
