@@ -66,12 +66,19 @@ def test_every_builtin_redraws_in_the_loop():
 def test_the_loop_redraws_as_init_and_evaluate(key, encoding, seed, max_redraws):
     algorithm = ALGORITHMS[key]
     problem = _problem(encoding, "spso" if key == "spso" else "paper")
-    params = _params(algorithm)
-    looped, looped_rows, looped_rng = _started(algorithm, params, problem, seed, max_redraws,
-                                               True)
+    params, looped_by = _params(algorithm), []
+
+    def watched(*args):  # the algorithm's own redraws, each answer kept
+        looped_by.append(algorithm.redraws(*args))
+        return looped_by[-1]
+
+    looped, looped_rows, looped_rng = _started(replace(algorithm, redraws=watched), params,
+                                               problem, seed, max_redraws, True)
     told, told_rows, told_rng = _started(algorithm, params, problem, seed, max_redraws, False)
     _same_state(looped, told)
     assert looped_rows == told_rows and looped_rng == told_rng
+    # the loop ran where the first population had no finite path, and only there
+    assert [done is not None for done in looped_by] == ([True] if told_rows > 40 else [])
     if max_redraws == 3:  # every path infeasible: the fourth population is told
         assert told_rows == 4 * 40 and not np.isfinite(looped.best_f)
     else:
