@@ -287,8 +287,8 @@ def _check_compiled_loops(algorithm: Algorithm, params: Any, seed: int,
     if not (_same(told, looped) and told.best_f == looped.best_f and states[0] == states[1]):
         raise ContractError("compiled loops", "the run through the problem's compiled cost "
                             "(sweep / sweeps / redraws, row_kernels=True) is not the run asked "
-                            "and told "
-                            "(curve, best, evaluations or the generator's draws differ)")
+                            "and told (curve, best, evaluations or the generator's draws "
+                            "differ)")
 
 
 def _same(a: RunResult, b: RunResult) -> bool:

@@ -143,7 +143,8 @@ def box_redraws(draws: Callable[[Any, int], tuple[int, int, int]]) -> Callable[.
     ``uniform.permutation(rng, shuffled)`` (0: none), and nothing else: ``(n, after,
     shuffled) = draws(params, D)``. It runs ``redraw_kernel.box_redraws`` on the
     generator's words; None (the runner redraws through ``init`` and ``evaluate``) for
-    another kernel than the terrain problem's or another generator than PCG64. Returns
+    another kernel than the terrain problem's, another generator than PCG64 or a population
+    holding NaN or inf (the generator then as it was). Returns
     (every cost priced, the last population, the generator's ``state`` once ``init`` has
     drawn it): the runner checks that ``init`` draws that population and stops there."""
 
