@@ -50,6 +50,8 @@ def skip_taken(draws):
     """
     n, k = draws.shape
     out = np.empty((n, k), dtype=np.int64)
+    if k == 3:  # DE/rand/1's donors: the same steps, the sorted values in registers
+        return _skip_three(draws, out)
     ordered = np.empty(k + 1, dtype=np.int64)  # the row's values so far, kept sorted
     for i in range(n):
         ordered[0] = i
@@ -64,6 +66,26 @@ def skip_taken(draws):
             for m in range(j + 1, 0, -1):
                 a, b = ordered[m - 1], ordered[m]
                 ordered[m - 1], ordered[m] = min(a, b), max(a, b)
+    return out
+
+
+@njit(cache=True)
+def _skip_three(draws, out):
+    """``skip_taken`` for k = 3, its loop unrolled: the row's values so far (i, then the
+    draws) held sorted in locals instead of an array (500 rows: 1.8 against 5.5 us)."""
+    for i in range(draws.shape[0]):
+        a = draws[i, 0]
+        a += a >= i
+        s0, s1 = min(i, a), max(i, a)
+        b = draws[i, 1]
+        b += b >= s0
+        b += b >= s1
+        t0, t1, t2 = min(s0, b), min(max(s0, b), s1), max(s1, b)
+        c = draws[i, 2]
+        c += c >= t0
+        c += c >= t1
+        c += c >= t2
+        out[i, 0], out[i, 1], out[i, 2] = a, b, c
     return out
 
 
@@ -136,6 +158,16 @@ def drawn_generation(words, buffer, n, dim, scale_min, scale_max, rate):
     return skip_taken(draws), scale, mask_kernel(U, rate, j_rand)
 
 
+@njit(cache=True, inline="always")
+def _waits(donors, t, before):
+    """Whether target t has a donor among the targets before..t-1: one that may yet be
+    replaced before t's turn, while those targets are not settled."""
+    late = False
+    for k in range(donors.shape[1]):
+        late |= donors[t, k] >= before and donors[t, k] < t
+    return late
+
+
 @njit(cache=True)
 def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, best_x, best_f,
                            kernel):
@@ -149,19 +181,18 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
     outside the block's earlier targets sees the same rows whatever those targets do (rows
     before the block are settled, row i and the later rows are not replaced before i), so
     it is built and priced with the block (``price_rows``) before any of them settles.
-    A trial with such a donor is built and priced alone, in its turn. Every row is priced
-    once, alone, so the costs and the population are the sequential loop's (tested against
-    the speculative ``de.ask``/``de.tell``), with nothing discarded. Returns (costs, best_f,
+    A trial with such a donor waits for its turn. It is then built with every later
+    waiting trial of the block whose donors in the block all come before it (those are
+    settled by then), and they are priced together: a wave. Every row is priced once,
+    alone, so the costs and the population are the sequential loop's (tested against the
+    speculative ``de.ask``/``de.tell``), with nothing discarded. Returns (costs, best_f,
     whether every trial was finite); ``best_x`` is updated in place.
     """
     n, dim = X.shape
     x, y, z, out, work = block_scratch(dim)
-    U, costs = np.empty((BLOCK, dim)), np.empty(n)
-    deferred = np.empty(BLOCK, dtype=np.bool_)
-    # a deferred trial's own arrays, whole: no views made per deferred row
-    one, one_cost, x1, y1, z1, out1 = (np.empty((1, dim)), np.empty(1), np.empty((1, x.shape[1])),
-                                       np.empty((1, x.shape[1])), np.empty((1, x.shape[1])),
-                                       np.zeros((1, 5)))
+    U, costs, priced = np.empty((BLOCK, dim)), np.empty(n), np.empty(BLOCK)
+    # per target of the block: whether its trial waits, and its row of U once built
+    waiting, slot = np.empty(BLOCK, dtype=np.bool_), np.empty(BLOCK, dtype=np.int64)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     for b in range(0, n, BLOCK):
@@ -169,45 +200,46 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
         # the block's independent trials, built now (the others wait for their turn)
         rows = 0
         for j in range(m):
-            t = b + j
-            deferred[j] = False
-            for k in range(3):
-                deferred[j] = deferred[j] or (donors[t, k] >= b and donors[t, k] < t)
-            if not deferred[j]:
-                if not _trial_row(X, t, donors, scale, cross, lower, upper, U, rows):
+            waiting[j] = _waits(donors, b + j, b)
+            if not waiting[j]:
+                if not _trial_row(X, b + j, donors, scale, cross, lower, upper, U, rows):
                     return costs, best_f, False
+                slot[j] = rows
                 rows += 1
         # ... priced together
         if rows:
-            price_rows(U[:rows], costs[b:b + rows], x[:rows], y[:rows], z[:rows], out[:rows],
+            price_rows(U[:rows], priced[:rows], x[:rows], y[:rows], z[:rows], out[:rows],
                        work, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
                        variant, H, threats, zmin, zmax, cp)
-        # the targets in turn: the independent trials' costs were stored first, in order
-        ready = rows
-        for j in range(m - 1, -1, -1):  # move them to their targets' places
-            if not deferred[j]:
-                ready -= 1
-                costs[b + j] = costs[b + ready]
-                if ready != j:
-                    copy_row(U, j, U, ready)
+        # the targets in turn
         for j in range(m):
             t = b + j
-            if deferred[j]:  # a donor of this block may have been replaced: build it now
-                if not _trial_row(X, t, donors, scale, cross, lower, upper, one, 0):
-                    return costs, best_f, False
-                price_rows(one, one_cost, x1, y1, z1, out1, work, spherical, start, end, ncols,
-                           nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-                costs[t] = one_cost[0]
-                copy_row(U, j, one, 0)
-            f = costs[t]
+            if waiting[j]:  # a wave: this trial and the later ones that need no target from t on
+                first = rows
+                for i in range(j, m):
+                    if waiting[i] and not _waits(donors, b + i, t):
+                        if not _trial_row(X, b + i, donors, scale, cross, lower, upper, U,
+                                          rows):
+                            return costs, best_f, False
+                        waiting[i] = False
+                        slot[i] = rows
+                        rows += 1
+                w = rows - first
+                price_rows(U[first:rows], priced[first:rows], x[:w], y[:w], z[:w], out[:w],
+                           work, spherical, start, end, ncols, nrows, zlo, zhi,
+                           azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+            s = slot[j]
+            f = priced[s]
+            costs[t] = f
             # greedy selection, in place
             if f < J[t] or (not strict and f <= J[t]):
-                copy_row(X, t, U, j)
+                copy_row(X, t, U, s)
                 J[t] = f
             # the best solution, strict "<"
             if f < best_f:
                 best_f = f
-                best_x[:] = U[j, :]
+                for d in range(dim):
+                    best_x[d] = U[s, d]
     return costs, best_f, True
 
 
