@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -48,7 +49,16 @@ class RunResult:
     evaluations_discarded: int    # rows evaluated speculatively and discarded unseen
     iterations: int
     wall_time: float              # seconds
-    curve: pd.DataFrame           # iteration, evaluations, best
+    trace: dict[str, np.ndarray]  # the curve's columns: iteration, evaluations, best
+
+    @cached_property
+    def curve(self) -> pd.DataFrame:
+        """The best-so-far after every iteration: columns iteration, evaluations, best.
+
+        Made from ``trace`` when first asked for (a DataFrame costs some 0.7 ms a run
+        inside the protocol, as much as 4 % of a 15 ms run; the store writes ``trace``
+        without one)."""
+        return pd.DataFrame(self.trace)
 
 
 @dataclass
@@ -196,13 +206,13 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
         evaluations.append(counter.computed - state.discarded)
         bests.append(algorithm.best(state)[1])
     best_x, best_f = algorithm.best(state)
-    curve = pd.DataFrame({"iteration": np.array(iterations, dtype=np.int64),
-                          "evaluations": np.array(evaluations, dtype=np.int64),
-                          "best": np.array(bests, dtype=np.float64)})
+    trace = {"iteration": np.array(iterations, dtype=np.int64),
+             "evaluations": np.array(evaluations, dtype=np.int64),
+             "best": np.array(bests, dtype=np.float64)}
     return RunResult(best_x=np.asarray(best_x, dtype=np.float64).copy(), best_f=float(best_f),
                      evaluations=evaluations[-1], evaluations_discarded=int(state.discarded),
                      iterations=int(state.iteration), wall_time=time.perf_counter() - t0,
-                     curve=curve)
+                     trace=trace)
 
 
 def check_best(problem: Problem, best_x: np.ndarray, best_f: float) -> None:

@@ -133,7 +133,7 @@ def _fill_single(spec: dict, directory: Path) -> dict:
     result = run(algorithm, params, problem, Budget(**spec["budget"]), rng,
                  spec.get("max_redraws", 0), row_kernels=True)
     check_best(problem, result.best_x, result.best_f)  # what is stored costs what it says
-    result.curve.to_parquet(directory / "curve.parquet", index=False)
+    store.write_curve(directory / "curve.parquet", result.trace)
     terms = {f"term_{k}": float(np.asarray(v)[0])
              for k, v in problem.terms(result.best_x[None, :]).items()}
     return {

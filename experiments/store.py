@@ -36,6 +36,7 @@ from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -371,6 +372,14 @@ def _curves_frame(curves: list[tuple[dict, pa.Table]]) -> pd.DataFrame:
         values = pd.Series([row.get(column) for row, _ in curves])
         frame[column] = values.repeat(lengths).reset_index(drop=True)
     return frame
+
+
+def write_curve(path: Path, columns: dict[str, np.ndarray]) -> None:
+    """A run's curve (``RunResult.trace``) as ``curve.parquet``, straight from its arrays:
+    the columns and types a DataFrame's ``to_parquet`` writes, read back the same
+    (``_read_curve``), without building the DataFrame. Written into the run's directory
+    before the store moves it into place."""
+    pq.write_table(pa.table(columns), path)
 
 
 def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:
