@@ -76,13 +76,17 @@ class Counter:
         raw = np.asarray(problem.evaluate(np.array(X, dtype=np.float64, copy=True)))
         return self.count(problem, raw, X.shape[0])
 
-    def count(self, problem: Problem, raw: np.ndarray, rows: int) -> np.ndarray:
-        """Check and count ``rows`` costs the problem computed (``evaluate`` or its row kernel)."""
+    def count(self, problem: Problem, raw: np.ndarray, rows: int,
+              copy: bool = True) -> np.ndarray:
+        """Check and count ``rows`` costs the problem computed (``evaluate`` or its row kernel).
+
+        Returns them as a new float64 array; with ``copy=False`` float64 costs come back
+        as they are (a compiled loop's own array: 40,000 costs copied cost about 0.1 ms)."""
         raw = np.asarray(raw)
         if raw.dtype.kind not in "fiu" or raw.dtype == np.bool_:
             raise ValueError(f"problem {_name(problem)!r}: evaluate must return real costs, got "
                              f"dtype {raw.dtype}")
-        f = raw.astype(np.float64)
+        f = raw.astype(np.float64, copy=copy)
         if f.shape != (rows,):
             raise ValueError(f"problem {_name(problem)!r}: evaluate returned shape {f.shape}, "
                              f"expected ({rows},)")
@@ -160,7 +164,7 @@ def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
         done = sweep(params, state, rng, row_kernel)
         if done is not None:
             state, costs = done
-            counter.count(problem, costs, len(costs))
+            counter.count(problem, costs, len(costs), copy=False)
             return state
     target = state.iteration + 1
     while state.iteration < target:
@@ -196,7 +200,7 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
             # several iterations in one compiled loop: every cost checked and counted here,
             # the curve's rows those the iterations one at a time would have recorded
             state, costs, rows, after = done
-            counter.count(problem, costs, int(np.sum(rows)))
+            counter.count(problem, costs, int(np.sum(rows)), copy=False)
             iterations.extend(range(state.iteration - len(rows) + 1, state.iteration + 1))
             evaluations.extend((evaluations[-1] + np.cumsum(rows)).tolist())
             bests.extend(np.asarray(after, dtype=np.float64).tolist())

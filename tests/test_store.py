@@ -93,3 +93,29 @@ def test_hydra_joblib_launcher_equals_the_serial_sweep(tmp_path):
                             "evaluations"]].sort_values("run_key").reset_index(drop=True))
     assert len(tables[0]) == 16 and set(tables[0]["variant"]) == {"default", "small"}
     pd.testing.assert_frame_equal(tables[0], tables[1])
+
+
+def test_a_runs_curve_file_reads_back_as_its_curve(tmp_path):
+    # curve.parquet is written from the run's arrays (no DataFrame); it must read back as
+    # the DataFrame RunResult.curve gives, and gather with a curve pandas wrote
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from uavbench.algorithms import ALGORITHMS
+    from uavbench.experiments.runner import Budget, run
+    from uavbench.problems import build_problem
+
+    problem = build_problem({"kind": "sphere", "dim": 5})
+    pso = ALGORITHMS["pso"]
+    result = run(pso, pso.Params(population_size=10), problem, Budget(iterations=4),
+                 np.random.default_rng(0))
+    store.write_curve(tmp_path / "curve.parquet", result.trace)
+    back = pq.read_table(tmp_path / "curve.parquet").to_pandas()
+    assert list(back.columns) == ["iteration", "evaluations", "best"] and len(back) == 5
+    pd.testing.assert_frame_equal(back, result.curve)
+    result.curve.to_parquet(tmp_path / "pandas.parquet", index=False)
+    both = pa.concat_tables([pq.read_table(tmp_path / name) for name in
+                             ("pandas.parquet", "curve.parquet")],
+                            promote_options="default").to_pandas()
+    pd.testing.assert_frame_equal(both, pd.concat([result.curve] * 2, ignore_index=True))
