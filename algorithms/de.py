@@ -174,6 +174,21 @@ def draw_generation_numpy(params: Params, n: int, dim: int,
     return donors, scale, binomial_mask(rng, n, dim, params.crossover_rate)
 
 
+def draw_raw(params: Params, n: int, dim: int, rng: np.random.Generator
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``draw_generation``'s draws before they become beta and the mask: the donors, beta's
+    U[0,1) (N, D), the crossover's U[0,1) (N, D) and j_rand (N,), in its order, so the
+    generator ends where ``draw_generation`` leaves it (``de_kernel.raw_generation``,
+    compiled on the generator's words; numpy's draws where that cannot be done)."""
+    found = stream(rng) if n >= 4 else None
+    if found is None:
+        return (distinct_others(rng, n, 3), uniform(rng, (n, dim)), uniform(rng, (n, dim)),
+                integers(rng, dim, n))
+    from uavbench.algorithms.de_kernel import raw_generation  # numba loads on first use
+
+    return raw_generation(*found, n, dim)
+
+
 def binomial_mask(rng: np.random.Generator, n: int, dim: int,
                   rate: float | np.ndarray) -> np.ndarray:
     """Binomial crossover: the mutant where U[0,1) <= CR, and at j_rand (docs/fidelity.md §D1).
@@ -274,22 +289,26 @@ def sweep(params: Params, state: State, rng: np.random.Generator,
     and counts and checks the N costs it returns: the generation's randoms drawn as ``ask``
     draws them, then the sequential target loop (``de_kernel.in_place_terrain_sweep``), so
     ``ask``/``tell``'s numbers with no trial discarded (tested). None (ask and tell) for
-    generational replacement, mid-generation, before the first ``tell``, or for a kernel
-    other than the terrain problem's ``("terrain", args)``.
+    generational replacement, mid-generation, before the first ``tell``, a crossover rate
+    that is not one number, or for a kernel other than the terrain problem's
+    ``("terrain", args)``.
     """
     name, args = row_kernel
     if name != "terrain" or params.replacement != "in_place" or not state.initialised \
-            or state.cursor != 0:
+            or state.cursor != 0 or np.ndim(params.crossover_rate) != 0:
         return None
     from uavbench.algorithms.de_kernel import in_place_terrain_sweep  # numba loads only here
 
     n, dim = state.X.shape
-    donors, scale, cross = draw_generation(params, n, dim, rng)
+    # the generation's draws as drawn: the sweep forms beta and the mask (draw_generation's)
+    donors, beta_u, cross_u, j_rand = draw_raw(params, n, dim, rng)
     X, J = state.X.copy(), state.fitness.copy()
     best_x = np.array(state.best_x, dtype=np.float64)
     costs, best_f, finite = in_place_terrain_sweep(
-        X, J, donors, scale, cross, state.lower, state.upper, params.selection == "strict",
-        best_x, float(state.best_f), args)
+        X, J, donors, beta_u, float(params.scale_min),
+        float(params.scale_max) - float(params.scale_min), cross_u,
+        float(params.crossover_rate), j_rand, state.lower, state.upper,
+        params.selection == "strict", best_x, float(state.best_f), args)
     if not finite:
         raise ValueError("de sweep: a trial holds non-finite values (NaN or inf)")
     if best_f < state.best_f:

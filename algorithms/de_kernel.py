@@ -136,26 +136,51 @@ def mask_kernel(U, rate, j_rand):
 
 
 @njit(cache=True)
-def drawn_generation(words, buffer, n, dim, scale_min, scale_max, rate):
-    """``de.draw_generation_numpy`` with its draws made here, in numpy's order, on the
-    generator's words (``uniform.stream``): the donors' three columns of integers, beta
-    = low + (high - low) U (N, D), the crossover's U (N, D) and j_rand (N,): (donors, beta,
-    cross)."""
+def raw_generation(words, buffer, n, dim):
+    """A generation's draws, in numpy's order (``de.draw_generation_numpy``'s), made here on
+    the generator's words (``uniform.stream``), before they become beta and the mask: the
+    donors (their three columns of integers, shifted by ``skip_taken``), beta's U (N, D),
+    the crossover's U (N, D) and j_rand (N,)."""
     draws = np.empty((n, 3), dtype=np.int64)
     for j in range(3):  # column j: n draws from the n - 1 - j candidates left
         for i in range(n):
             draws[i, j] = below(words, buffer, n - 1 - j)
-    scale = np.empty((n, dim))
-    _fill_words(scale.reshape(-1), words)
+    beta_u, cross_u, j_rand = np.empty((n, dim)), np.empty((n, dim)), np.empty(n, np.int64)
+    _fill_words(beta_u.reshape(-1), words)
+    _fill_words(cross_u.reshape(-1), words)
+    for i in range(n):
+        j_rand[i] = below(words, buffer, dim)
+    return skip_taken(draws), beta_u, cross_u, j_rand
+
+
+@njit(cache=True)
+def drawn_generation(words, buffer, n, dim, scale_min, scale_max, rate):
+    """``de.draw_generation_numpy`` with its draws made here (``raw_generation``): (donors,
+    beta = low + (high - low) U (N, D), the crossover mask)."""
+    donors, scale, U, j_rand = raw_generation(words, buffer, n, dim)
     width = scale_max - scale_min
     for i in range(n):
         for d in range(dim):
             scale[i, d] = scale_min + width * scale[i, d]
-    U, j_rand = np.empty((n, dim)), np.empty(n, dtype=np.int64)
-    _fill_words(U.reshape(-1), words)
-    for i in range(n):
-        j_rand[i] = below(words, buffer, dim)
-    return skip_taken(draws), scale, mask_kernel(U, rate, j_rand)
+    return donors, scale, mask_kernel(U, rate, j_rand)
+
+
+@njit(cache=True, inline="always")
+def _drawn_row(X, i, donors, beta_u, beta_min, beta_width, cross_u, rate, j_rand, lower,
+               upper, U, row):
+    """``_trial_row`` on the generation's draws as drawn (``raw_generation``): beta =
+    beta_min + beta_width u and the mask u <= CR or d = j_rand, formed as each coordinate
+    is built (the float operations of ``drawn_generation`` and ``mask_kernel``, without
+    their two passes over N x D arrays); False if a coordinate is not finite."""
+    a, b, c, jr = donors[i, 0], donors[i, 1], donors[i, 2], j_rand[i]
+    finite = True
+    for d in range(X.shape[1]):
+        beta = beta_min + beta_width * beta_u[i, d]
+        y = np_clip(X[a, d] + beta * (X[b, d] - X[c, d]), lower[d], upper[d])
+        u = y if (cross_u[i, d] <= rate) | (d == jr) else X[i, d]
+        U[row, d] = u
+        finite &= np.isfinite(u)
+    return finite
 
 
 @njit(cache=True, inline="always")
@@ -169,9 +194,11 @@ def _waits(donors, t, before):
 
 
 @njit(cache=True)
-def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, best_x, best_f,
-                           kernel):
-    """One in-place generation (YPEA107's target loop) priced in blocks, in place.
+def in_place_terrain_sweep(X, J, donors, beta_u, beta_min, beta_width, cross_u, rate, j_rand,
+                           lower, upper, strict, best_x, best_f, kernel):
+    """One in-place generation (YPEA107's target loop) priced in blocks, in place, on the
+    generation's draws as ``raw_generation`` makes them (beta and the mask formed row by
+    row, ``_drawn_row``).
 
     The sequential loop: target i's trial is built from the population as targets 0..i-1
     left it (``trial_kernel``'s operations), priced, and replaces the target on a strict
@@ -202,7 +229,8 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
         for j in range(m):
             waiting[j] = _waits(donors, b + j, b)
             if not waiting[j]:
-                if not _trial_row(X, b + j, donors, scale, cross, lower, upper, U, rows):
+                if not _drawn_row(X, b + j, donors, beta_u, beta_min, beta_width, cross_u,
+                                  rate, j_rand, lower, upper, U, rows):
                     return costs, best_f, False
                 slot[j] = rows
                 rows += 1
@@ -218,8 +246,8 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
                 first = rows
                 for i in range(j, m):
                     if waiting[i] and not _waits(donors, b + i, t):
-                        if not _trial_row(X, b + i, donors, scale, cross, lower, upper, U,
-                                          rows):
+                        if not _drawn_row(X, b + i, donors, beta_u, beta_min, beta_width,
+                                          cross_u, rate, j_rand, lower, upper, U, rows):
                             return costs, best_f, False
                         waiting[i] = False
                         slot[i] = rows
@@ -247,7 +275,7 @@ def in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper, strict, bes
 def in_place_terrain_run(X, J, lower, upper, strict, best_x, best_f, kernel, words, buffer,
                          iterations, scale_min, scale_max, rate):
     """``iterations`` in-place generations in one loop, in place, each ``de.sweep``'s: the
-    generation's randoms (``drawn_generation``, on the generator's words and 32-bit buffer,
+    generation's randoms (``raw_generation``, on the generator's words and 32-bit buffer,
     ``uniform.stream``), then ``in_place_terrain_sweep``.
 
     Returns (best_f, done, finite, costs (done, N), bests (done,)), ``bests`` the best cost
@@ -256,12 +284,13 @@ def in_place_terrain_run(X, J, lower, upper, strict, best_x, best_f, kernel, wor
     """
     n, dim = X.shape
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    width = scale_max - scale_min
     for t in range(iterations):
-        # the generation's donors, scale vectors and crossover mask, drawn up front
-        donors, scale, cross = drawn_generation(words, buffer, n, dim, scale_min, scale_max,
-                                                rate)
+        # the generation's donors and uniforms, drawn up front
+        donors, beta_u, cross_u, j_rand = raw_generation(words, buffer, n, dim)
         # the sequential target loop, priced in blocks
-        f, best_f, finite = in_place_terrain_sweep(X, J, donors, scale, cross, lower, upper,
+        f, best_f, finite = in_place_terrain_sweep(X, J, donors, beta_u, scale_min, width,
+                                                   cross_u, rate, j_rand, lower, upper,
                                                    strict, best_x, best_f, kernel)
         if not finite:
             return best_f, t, False, costs[:t], bests[:t]

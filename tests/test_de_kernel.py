@@ -159,7 +159,9 @@ def test_blocked_in_place_sweep_equals_the_speculative_generations(cost, threats
         assert n == 8 or told.evaluations_discarded > 0
 
 
-def test_the_sweep_state_is_the_sequential_loops():
+@pytest.mark.parametrize("bits", [np.random.PCG64, np.random.Philox])
+def test_the_sweep_state_is_the_sequential_loops(bits):
+    # PCG64: the sweep's draws compiled on the generator's words; Philox: numpy's own
     from uavbench.algorithms import ALGORITHMS
     from uavbench.experiments.runner import Counter, start
 
@@ -168,7 +170,7 @@ def test_the_sweep_state_is_the_sequential_loops():
     params = algorithm.Params(population_size=n)
     swept = start(algorithm, params, problem, np.random.default_rng(1), Counter(), 1000)
     X, J, accepted = swept.X.copy(), swept.fitness.copy(), 0
-    a, b = np.random.default_rng(2), np.random.default_rng(2)
+    a, b = np.random.Generator(bits(2)), np.random.Generator(bits(2))
     for _ in range(5):
         swept, costs = algorithm.sweep(params, swept, a, problem.row_kernel())
         # the sequential loop itself: target i against the population targets 0..i-1 left
