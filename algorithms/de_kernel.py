@@ -145,9 +145,9 @@ def raw_generation(words, buffer, n, dim):
     for j in range(3):  # column j: n draws from the n - 1 - j candidates left
         for i in range(n):
             draws[i, j] = below(words, buffer, n - 1 - j)
-    beta_u, cross_u, j_rand = np.empty((n, dim)), np.empty((n, dim)), np.empty(n, np.int64)
-    _fill_words(beta_u.reshape(-1), words)
-    _fill_words(cross_u.reshape(-1), words)
+    uniforms, j_rand = np.empty((2, n, dim)), np.empty(n, np.int64)
+    _fill_words(uniforms.reshape(-1), words)  # beta's N x D, then the crossover's: one fill
+    beta_u, cross_u = uniforms[0], uniforms[1]
     for i in range(n):
         j_rand[i] = below(words, buffer, dim)
     return skip_taken(draws), beta_u, cross_u, j_rand

@@ -215,7 +215,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
           f" run asked and told;\n  best of {REPEATS} rounds of the two runs and the replay, after"
           " a 2-iteration warm-up run")
     per_word, rows = draw_time(), []
-    print(f"  {'algorithm':24s} {'wall s':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
+    print(f"  {'algorithm':24s} {'wall ms':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
           f"{'evals/s':>9s} {'in cost':>8s} {'draws':>6s} {'ceiling':>8s} {'discarded':>10s} "
           f"{'ask/tell':>9s} {'final cost':>11s}")
     for key, algorithm in ALGORITHMS.items():
@@ -245,7 +245,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
     fill = "its blocks in AVX-512 IFMA" if pcg_blocks.ACTIVE else "numba's loop"
     for label, wall, told_wall, swept, told, alone, words, same in rows:
         drawing = words * per_word
-        print(f"  {label:24s} {wall:8.3f} {told_wall:9.3f} {told_wall / wall:6.2f} "
+        print(f"  {label:24s} {wall * 1e3:8.1f} {told_wall * 1e3:9.1f} {told_wall / wall:6.2f} "
               f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
               f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
               f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
