@@ -64,27 +64,38 @@ def scales(mean, draws, spread):
 def sample_kernel(words, buffer, memory_f, memory_cr, terminal, n, f_spread, cr_spread):
     """``shade.sample_parameters_reference`` with its draws made here, in numpy's order, on
     the generator's words (``uniform.stream``): r_i (integers), CR_i (normal about M_CR,r),
-    F_i (Cauchy about M_F,r, the non-positive ones redrawn together, in row order): (F, CR)."""
+    F_i (Cauchy about M_F,r, the non-positive ones redrawn together, in row order): (F, CR).
+
+    Each value is formed as it is drawn (``cross_rates``' and ``place_scales``' operations,
+    one draw per row in row order, as the batches of the reference draw them), so only
+    r, F, CR and the rows to redraw are allocated."""
     slots = np.empty(n, dtype=np.int64)
     for i in range(n):
         slots[i] = below(words, buffer, memory_f.shape[0])
-    draws, term, mean = np.empty(n), np.empty(n, dtype=np.bool_), np.empty(n)
-    for i in range(n):  # rng.normal(M_CR[r], spread): loc + spread z, one z per row
-        draws[i] = memory_cr[slots[i]] + cr_spread * ziggurat(words)
-        term[i], mean[i] = terminal[slots[i]], memory_f[slots[i]]
-    CR = cross_rates(draws, term)
-    F, redo = scales(mean, _cauchy_draws(words, n), f_spread)
-    while redo.shape[0]:
-        redo = place_scales(F, mean, redo, _cauchy_draws(words, redo.shape[0]), f_spread)
-    return F, CR
-
-
-@njit(cache=True)
-def _cauchy_draws(words, n):
-    out = np.empty(n)
+    CR = np.empty(n)
+    for i in range(n):  # rng.normal(M_CR[r], spread): loc + spread z, clipped as np.clip
+        v = memory_cr[slots[i]] + cr_spread * ziggurat(words)
+        v = 0.0 if v < 0.0 else v
+        v = 1.0 if v > 1.0 else v
+        CR[i] = 0.0 if terminal[slots[i]] else v
+    # F_i = M_F,r + spread Cauchy, truncated to 1; the rows where F_i <= 0 drawn again
+    F, redo = np.empty(n), np.empty(n, dtype=np.int64)
+    m = 0
     for i in range(n):
-        out[i] = cauchy(words)
-    return out
+        v = memory_f[slots[i]] + f_spread * cauchy(words)
+        F[i] = 1.0 if v > 1.0 else v
+        redo[m] = i
+        m += v <= 0.0
+    while m:
+        left = 0
+        for j in range(m):  # one draw per row left, in row order (compacted in place)
+            i = redo[j]
+            v = memory_f[slots[i]] + f_spread * cauchy(words)
+            F[i] = 1.0 if v > 1.0 else v
+            redo[left] = i
+            left += v <= 0.0
+        m = left
+    return F, CR
 
 
 # ---- ask: current-to-pbest/1 with the archive, midpoint repair, binomial crossover -----------
@@ -141,17 +152,17 @@ def trial_kernel(X, archive, order, picks, count, draw1, draw2, F, Fw, CR, rand,
         p = order[int(picks[i] * count)]                 # x_pbest among the count best
         r1, r2 = _donors(i, draw1[i], draw2[i])
         pool, row = (X, r2) if r2 < n else (archive, r2 - n)
-        for d in range(dim):
+        fw, f, cr, jr = Fw[i], F[i], CR[i], jrand[i]
+        for d in range(dim):  # as selects, no branch: the row's loop vectorises better
             x = X[i, d]
             # current-to-pbest/1: x + F_w (x_pbest - x) + F (x_r1 - x_r2) (SHADE; jSO F_w)
-            v = x + Fw[i] * (X[p, d] - x) + F[i] * (X[r1, d] - pool[row, d])
-            # midpoint repair: halfway from x to the violated bound (SHADE)
-            if v < lower[d]:
-                v = (lower[d] + x) / 2.0
-            if v > upper[d]:
-                v = (upper[d] + x) / 2.0
+            v = x + fw * (X[p, d] - x) + f * (X[r1, d] - pool[row, d])
+            # midpoint repair: halfway from x to the violated bound (SHADE), in that order
+            lo, hi = lower[d], upper[d]
+            v = (lo + x) / 2.0 if v < lo else v
+            v = (hi + x) / 2.0 if v > hi else v
             # binomial crossover: v where rand <= CR_i or at j_rand, else x (SHADE)
-            U[i, d] = v if rand[i, d] <= CR[i] or d == jrand[i] else x
+            U[i, d] = v if (rand[i, d] <= cr) | (d == jr) else x
     return U
 
 
@@ -227,10 +238,16 @@ def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal,
     once, straight to its place in the next population or archive.
     """
     n, dim = X.shape
-    # selection: u replaces x if f(u) <= f(x); a strict improvement is a success
-    replaced, success = f_new <= fitness, f_new < fitness
-    J = np.where(replaced, f_new, fitness)
-    beaten = np.flatnonzero(success)  # the parents beaten strictly join the archive
+    # selection: u replaces x if f(u) <= f(x); a strict improvement is a success, and the
+    # parents beaten strictly join the archive (one pass: np.where and np.flatnonzero's)
+    J, replaced, beaten = np.empty(n), np.empty(n, np.bool_), np.empty(n, np.int64)
+    strict = 0
+    for i in range(n):
+        replaced[i] = f_new[i] <= fitness[i]
+        J[i] = f_new[i] if replaced[i] else fitness[i]
+        beaten[strict] = i
+        strict += f_new[i] < fitness[i]
+    beaten = beaten[:strict]
     if beaten.size:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
         M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F[beaten], CR[beaten],
                                              _weights(fitness[beaten], f_new[beaten]),
