@@ -4,7 +4,7 @@ Each is tested bit for bit against the readable numpy reference it replaces
 (``shade.sample_cr_reference``, ``shade.sample_f_reference``, ``shade.trials_reference``,
 ``shade.tell_generation_reference``, ``np.sum``; ``tests/test_shade_kernel.py``): the same float
 operations in the same order, and the random numbers drawn by the caller with numpy.
-Sums are numpy's (``numpy_float.vector_sum``); the first rows of a stable order
+Sums are numpy's (``numpy_float.pairwise_sum``); the first rows of a stable order
 are selected, not sorted (``smallest``).
 """
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from uavbench.algorithms.normal import cauchy, ziggurat
-from uavbench.algorithms.numpy_float import np_maximum, np_minimum, vector_sum
+from uavbench.algorithms.numpy_float import np_maximum, np_minimum, pairwise_sum
 from uavbench.algorithms.pso_kernel import first_least
 from uavbench.algorithms.uniform import _fill_words, below, next_double
 from uavbench.jit import njit
@@ -170,33 +170,60 @@ def trial_kernel(X, archive, order, picks, count, draw1, draw2, F, Fw, CR, rand,
 
 
 @njit(cache=True)
-def _weights(f_old, f_new):
-    """``shade.improvement_weights``: |df| / sum |df|, or 1/k on the k infinite ones."""
-    infinite = np.isinf(f_old) & np.isfinite(f_new)
-    k = infinite.sum()
+def _improved(old, new):
+    """Whether a success went from +inf to a finite cost (``shade.improvement_weights``)."""
+    return np.isinf(old) and np.isfinite(new)
+
+
+@njit(cache=True)
+def _weights(fitness, f_new, beaten, w):
+    """``shade.improvement_weights`` of the rows ``beaten`` into w[:len(beaten)], without
+    gathering them: |df| / sum |df|, or 1/k on the k infinite ones (numpy's bool / k)."""
+    m = beaten.shape[0]
+    k = 0
+    for j in range(m):
+        k += _improved(fitness[beaten[j]], f_new[beaten[j]])
     if k > 0:
-        return infinite / k
-    delta = np.abs(f_old - f_new)
-    return delta / vector_sum(delta)
+        for j in range(m):
+            w[j] = (1.0 if _improved(fitness[beaten[j]], f_new[beaten[j]]) else 0.0) / k
+        return
+    for j in range(m):
+        w[j] = abs(fitness[beaten[j]] - f_new[beaten[j]])
+    total = 0.0 + pairwise_sum(w, 0, m)  # np.sum: its identity, then the pairwise sum
+    for j in range(m):
+        w[j] = w[j] / total
 
 
 @njit(cache=True)
-def _lehmer(values, weights, denominator):
-    """mean_WL = sum w S^2 / sum w S (L-SHADE), the denominator given."""
-    return vector_sum(weights * (values * values)) / denominator
+def _weighted_sum(w, values, rows, square, scratch):
+    """sum w S (or sum w S^2) of S = values[rows], numpy's elementwise products and pairwise
+    sum, with ``scratch`` for the products."""
+    m = rows.shape[0]
+    for j in range(m):
+        v = values[rows[j]]
+        scratch[j] = w[j] * (v * v) if square else w[j] * v
+    return 0.0 + pairwise_sum(scratch, 0, m)
 
 
 @njit(cache=True)
-def _update_memory(M_F, M_CR, terminal, k, S_F, S_CR, weights, averaged):
-    """``shade.update_memory`` on copies; entry k written (the slot's advance is the caller's)."""
+def _update_memory(M_F, M_CR, terminal, k, F, CR, beaten, w, averaged):
+    """``shade.update_memory`` on copies, S_F = F[beaten], S_CR = CR[beaten] with the
+    weights w; entry k written (the slot's advance is the caller's)."""
     M_F, M_CR, terminal = M_F.copy(), M_CR.copy(), terminal.copy()
-    new_f = _lehmer(S_F, weights, vector_sum(weights * S_F))
+    scratch = np.empty(beaten.shape[0])
+    # mean_WL = sum w S^2 / sum w S (L-SHADE)
+    new_f = _weighted_sum(w, F, beaten, True, scratch) / _weighted_sum(w, F, beaten, False,
+                                                                        scratch)
     M_F[k] = (new_f + M_F[k]) / 2.0 if averaged else new_f
-    cross = vector_sum(weights * S_CR)
-    if terminal[k] or S_CR.max() == 0.0 or cross == 0.0:
+    cross = _weighted_sum(w, CR, beaten, False, scratch)
+    top = CR[beaten[0]]  # S_CR.max(): NaN if any is
+    for j in range(1, beaten.shape[0]):
+        v = CR[beaten[j]]
+        top = v if v != v or v > top else top
+    if terminal[k] or top == 0.0 or cross == 0.0:
         terminal[k] = True
     else:
-        new_cr = _lehmer(S_CR, weights, cross)
+        new_cr = _weighted_sum(w, CR, beaten, True, scratch) / cross
         M_CR[k] = (new_cr + M_CR[k]) / 2.0 if averaged else new_cr
     return M_F, M_CR, terminal
 
@@ -249,8 +276,9 @@ def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal,
         strict += f_new[i] < fitness[i]
     beaten = beaten[:strict]
     if beaten.size:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
-        M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F[beaten], CR[beaten],
-                                             _weights(fitness[beaten], f_new[beaten]),
+        w = np.empty(beaten.shape[0])
+        _weights(fitness, f_new, beaten, w)
+        M_F, M_CR, terminal = _update_memory(M_F, M_CR, terminal, k, F, CR, beaten, w,
                                              averaged)
     # LPSR: keep the N_{G+1} best in their order
     rows = _heads(J, n_next)
