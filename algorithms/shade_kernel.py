@@ -24,29 +24,41 @@ from uavbench.problems.terrain.kernel import cost_swarm
 # ---- ask: the parameters F_i, CR_i (SHADE) ----------------------------------------------------
 
 
+@njit(cache=True, inline="always")
+def _cross_rate(v, terminal):
+    """CR_i from its normal draw v: clipped to [0, 1] as np.clip (NaN and -0.0 kept), 0 where
+    the memory entry is terminal (L-SHADE)."""
+    v = 0.0 if v < 0.0 else v
+    v = 1.0 if v > 1.0 else v
+    return 0.0 if terminal else v
+
+
+@njit(cache=True, inline="always")
+def _scale(v):
+    """F_i from M_F,r + spread draw v (SHADE randc): truncated to 1 as np.minimum (NaN kept);
+    the caller draws again where v <= 0."""
+    return 1.0 if v > 1.0 else v
+
+
 @njit(cache=True)
 def cross_rates(draws, terminal):
-    """``shade.sample_cr_reference`` after its normal draws: clipped to [0, 1] as np.clip
-    (NaN and -0.0 kept), 0 where the memory entry is terminal (L-SHADE)."""
+    """``shade.sample_cr_reference`` after its normal draws (``_cross_rate``)."""
     CR = np.empty(draws.shape[0])
     for i in range(draws.shape[0]):
-        v = draws[i]
-        v = 0.0 if v < 0.0 else v
-        v = 1.0 if v > 1.0 else v
-        CR[i] = 0.0 if terminal[i] else v
+        CR[i] = _cross_rate(draws[i], terminal[i])
     return CR
 
 
 @njit(cache=True)
 def place_scales(F, mean, rows, draws, spread):
-    """F_i = M_F,r + spread draw at ``rows`` (SHADE randc), truncated to 1 as np.minimum
-    (NaN kept); returns the rows where F_i <= 0, to redraw."""
+    """F_i = M_F,r + spread draw at ``rows`` (``_scale``); returns the rows where F_i <= 0,
+    to redraw."""
     redo = np.empty(rows.shape[0], dtype=np.int64)
     m = 0
     for j in range(rows.shape[0]):
         i = rows[j]
         v = mean[i] + spread * draws[j]
-        F[i] = 1.0 if v > 1.0 else v
+        F[i] = _scale(v)
         if v <= 0.0:
             redo[m] = i
             m += 1
@@ -66,24 +78,22 @@ def sample_kernel(words, buffer, memory_f, memory_cr, terminal, n, f_spread, cr_
     the generator's words (``uniform.stream``): r_i (integers), CR_i (normal about M_CR,r),
     F_i (Cauchy about M_F,r, the non-positive ones redrawn together, in row order): (F, CR).
 
-    Each value is formed as it is drawn (``cross_rates``' and ``place_scales``' operations,
-    one draw per row in row order, as the batches of the reference draw them), so only
-    r, F, CR and the rows to redraw are allocated."""
+    Each value is formed as it is drawn (``_cross_rate``, ``_scale``; one draw per row in
+    row order, as the batches of the reference draw them), so only r, F, CR and the rows to
+    redraw are allocated."""
     slots = np.empty(n, dtype=np.int64)
     for i in range(n):
         slots[i] = below(words, buffer, memory_f.shape[0])
     CR = np.empty(n)
-    for i in range(n):  # rng.normal(M_CR[r], spread): loc + spread z, clipped as np.clip
-        v = memory_cr[slots[i]] + cr_spread * ziggurat(words)
-        v = 0.0 if v < 0.0 else v
-        v = 1.0 if v > 1.0 else v
-        CR[i] = 0.0 if terminal[slots[i]] else v
+    for i in range(n):  # rng.normal(M_CR[r], spread): loc + spread z
+        CR[i] = _cross_rate(memory_cr[slots[i]] + cr_spread * ziggurat(words),
+                            terminal[slots[i]])
     # F_i = M_F,r + spread Cauchy, truncated to 1; the rows where F_i <= 0 drawn again
     F, redo = np.empty(n), np.empty(n, dtype=np.int64)
     m = 0
     for i in range(n):
         v = memory_f[slots[i]] + f_spread * cauchy(words)
-        F[i] = 1.0 if v > 1.0 else v
+        F[i] = _scale(v)
         redo[m] = i
         m += v <= 0.0
     while m:
@@ -91,7 +101,7 @@ def sample_kernel(words, buffer, memory_f, memory_cr, terminal, n, f_spread, cr_
         for j in range(m):  # one draw per row left, in row order (compacted in place)
             i = redo[j]
             v = memory_f[slots[i]] + f_spread * cauchy(words)
-            F[i] = 1.0 if v > 1.0 else v
+            F[i] = _scale(v)
             redo[left] = i
             left += v <= 0.0
         m = left
@@ -268,13 +278,13 @@ def tell_kernel(X, fitness, U, f_new, archive, F, CR, keys, M_F, M_CR, terminal,
     # selection: u replaces x if f(u) <= f(x); a strict improvement is a success, and the
     # parents beaten strictly join the archive (one pass: np.where and np.flatnonzero's)
     J, replaced, beaten = np.empty(n), np.empty(n, np.bool_), np.empty(n, np.int64)
-    strict = 0
+    wins = 0
     for i in range(n):
         replaced[i] = f_new[i] <= fitness[i]
         J[i] = f_new[i] if replaced[i] else fitness[i]
-        beaten[strict] = i
-        strict += f_new[i] < fitness[i]
-    beaten = beaten[:strict]
+        beaten[wins] = i
+        wins += f_new[i] < fitness[i]
+    beaten = beaten[:wins]
     if beaten.size:  # S_F, S_CR and their weights (SHADE), then entry k (L-SHADE; jSO averaged)
         w = np.empty(beaten.shape[0])
         _weights(fitness, f_new, beaten, w)
