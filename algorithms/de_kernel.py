@@ -17,15 +17,21 @@ from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
 
 
 @njit(cache=True, inline="always")
+def _mutant(X, a, b, c, beta, lower, upper, d):
+    """Coordinate d of the mutation y = x_a + beta (x_b - x_c), clipped to the box
+    (np.minimum(np.maximum(y, lower), upper): numpy returns the second operand, the bound,
+    on a tie: -0.0 vs 0.0)."""
+    return np_clip(X[a, d] + beta * (X[b, d] - X[c, d]), lower[d], upper[d])
+
+
+@njit(cache=True, inline="always")
 def _trial_row(X, i, donors, scale, cross, lower, upper, U, row):
     """U[row] = target i's trial against X (``de.trial_vectors_reference``' operations);
     False if a coordinate is not finite."""
     a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
     finite = True
     for d in range(X.shape[1]):
-        # mutation y = x_a + beta o (x_b - x_c), clipped to the box (np.minimum(np.maximum(y,
-        # lower), upper): numpy returns the second operand, the bound, on a tie: -0.0 vs 0.0)
-        y = np_clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+        y = _mutant(X, a, b, c, scale[i, d], lower, upper, d)
         # binomial crossover with the target
         u = y if cross[i, d] else X[i, d]
         U[row, d] = u
@@ -175,8 +181,7 @@ def _drawn_row(X, i, donors, beta_u, beta_min, beta_width, cross_u, rate, j_rand
     a, b, c, jr = donors[i, 0], donors[i, 1], donors[i, 2], j_rand[i]
     finite = True
     for d in range(X.shape[1]):
-        beta = beta_min + beta_width * beta_u[i, d]
-        y = np_clip(X[a, d] + beta * (X[b, d] - X[c, d]), lower[d], upper[d])
+        y = _mutant(X, a, b, c, beta_min + beta_width * beta_u[i, d], lower, upper, d)
         u = y if (cross_u[i, d] <= rate) | (d == jr) else X[i, d]
         U[row, d] = u
         finite &= np.isfinite(u)
