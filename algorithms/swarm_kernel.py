@@ -43,9 +43,9 @@ from uavbench.problems.terrain.kernel import cost_swarm
 
 
 @njit(cache=True, inline="always")
-def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vnext, Xn):
+def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vnext, k, Xn):
     """Particle i learns from E1[e1] and E2[e2] (docs/fidelity.md §L2, §T2): its new velocity
-    into Vnext[i], its new position into Xn[j], with R[:, j] as r1, r2, r3.
+    into Vnext[k], its new position into Xn[j], with R[:, j] as r1, r2, r3.
 
     v <- (w r1) o v + r2 o (x_e1 - x) + (phi r3) o (x_e2 - x); x <- clip(x + v, lower, upper)
     """
@@ -53,7 +53,7 @@ def learn_row(X, V, i, E1, e1, E2, e2, R, j, w, phi, lower, upper, Vnext, Xn):
         x = X[i, d]
         v = (w * R[0, j, d]) * V[i, d] + R[1, j, d] * (E1[e1, d] - x)
         v = v + (phi * R[2, j, d]) * (E2[e2, d] - x)
-        Vnext[i, d] = v
+        Vnext[k, d] = v
         Xn[j, d] = np_clip(x + v, lower[d], upper[d])
 
 
@@ -96,7 +96,7 @@ def level_move_into(X, V, order, size, nl, q1, q2, l1, l2, m1, m2, R, w, phi, lo
         k1, k2 = exemplar_pair(j, size, nl, q1, q2, l1, l2, m1, m2)
         i = order[size + j]
         members[j] = i
-        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, V, Xn)
+        learn_row(X, V, i, X, order[k1], X, order[k2], R, j, w, phi, lower, upper, V, i, Xn)
 
 
 @njit(cache=True)
@@ -138,8 +138,11 @@ def drawn_level_move_into(words, buffer, X, V, order, size, nl, high1, high2, w,
 
 
 @njit(cache=True)
-def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vnext, Xn):
-    """The pairs of half k (``tpcso.compete``), written from row ``start``; rows written."""
+def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vnext, Xn,
+          by_pair):
+    """The pairs of half k (``tpcso.compete``), written from row ``start``; rows written.
+    A loser's velocity goes to its own row of Vnext, or with ``by_pair`` to its pair's row
+    (the row of Xn)."""
     m = perm.shape[0] // 2
     for p in range(m):
         first, second = perm[p], perm[m + p]
@@ -147,7 +150,8 @@ def _half(X, V, fitness, perm, k, A, R, start, w, phi, lower, upper, losers, Vne
         winner, loser = (second, first) if first_loses else (first, second)
         j = start + p
         losers[j] = loser
-        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, Vnext, Xn)
+        learn_row(X, V, loser, X, winner, A, k, R, j, w, phi, lower, upper, Vnext,
+                  j if by_pair else loser, Xn)
     return m
 
 
@@ -164,8 +168,9 @@ def pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper):
     dim = X.shape[1]
     losers = np.empty(m, dtype=np.int64)
     Vnext, Xn = V.copy(), np.empty((m, dim))
-    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vnext, Xn)
-    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vnext, Xn)
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vnext, Xn,
+                  False)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vnext, Xn, False)
     return losers, Vnext, Xn
 
 
@@ -318,11 +323,17 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
     refuses it, as ``evaluate`` does).
     """
     damping, harmonised, phi, horizon, tau1, tau2, exemplar, top_q, resplit = params
-    n = X.shape[0]
+    n, dim = X.shape
     m = first.shape[0] // 2 + second.shape[0] // 2
     if resplit:
         m = (n // 2) // 2 + (n - n // 2) // 2
     costs, bests = np.empty((iterations, m)), np.empty(iterations)
+    # the loop's own copies, moved in place: the losers' velocities go to rows of their own
+    # (Vm, written apart from V they keep the vector loop, ``learn_row``), then to V once all
+    # moved; positions change only when the priced losers are absorbed. Work arrays once.
+    X, V, fitness = X.copy(), V.copy(), fitness.copy()
+    losers, Xn, Vm = np.empty(m, np.int64), np.empty((m, dim)), np.empty((m, dim))
+    R = np.empty((3, m, dim))
     for t in range(iterations):
         if resplit:  # a random even split, each half ascending (``tpcso.random_halves``)
             perm = np.arange(n)
@@ -333,20 +344,29 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
         current = 1 if tau < tau1 else (2 if tau < tau2 else 3)
         A = phase_attractors_kernel(X, fitness, first, second, best_x, current, exemplar,
                                     top_q)
-        # pair, compete and move the losers; price and absorb them
-        losers, Vn, Xn = drawn_pair_move(words, buffer, X, V, fitness, first, second, A,
-                                         w if harmonised else 1.0, phi, lower, upper)
-        P, J, f, finite = price_absorb(X, fitness, losers, Xn, kernel)
-        if not finite:
+        # pair, compete and move the losers (``drawn_pair_move``'s draws, in its order)
+        perm0, perm1 = first.copy(), second.copy()
+        shuffle_kernel(perm0, words, buffer)
+        shuffle_kernel(perm1, words, buffer)
+        _fill_words(R.reshape(-1), words)
+        moved = w if harmonised else 1.0
+        start = _half(X, V, fitness, perm0, 0, A, R, 0, moved, phi, lower, upper, losers, Vm,
+                      Xn, True)
+        _half(X, V, fitness, perm1, 1, A, R, start, moved, phi, lower, upper, losers, Vm, Xn,
+              True)
+        # price and absorb them (``price_absorb``), their velocities too
+        f = costs[t]
+        if not cost_swarm(Xn, f, *kernel):
             return X, V, fitness, first, second, best_x, best_f, w, t, False, costs[:t], \
                 bests[:t]
+        absorb_into(X, fitness, losers, Xn, f)
+        for j in range(m):
+            copy_row(V, losers[j], Vm, j)
         # the best so far (strict "<"): only the losers moved
         k = first_least(f)
         if f[k] < best_f:
             best_f = f[k]
             best_x = Xn[k].copy()
-        X, V, fitness = P, Vn, J
-        costs[t, :] = f
         bests[t] = best_f
         w = w * damping
     return X, V, fitness, first, second, best_x, best_f, w, iterations, True, costs, bests
