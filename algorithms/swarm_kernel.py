@@ -313,8 +313,9 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
                      kernel, words, buffer, completed, iterations):
     """``iterations`` TPCSO generations in one loop, each ``tpcso.sweep``'s: a new split
     (``resplit``: numpy's permutation of 0..N-1, its halves sorted), the phase's attractors
-    (``phase_attractors_kernel``), ``drawn_pair_move``, ``price_absorb``, the best so far
-    (strict "<") and the inertia damping.
+    (``phase_attractors_kernel``), ``drawn_pair_move``'s draws and moves, ``price_absorb``'s
+    pricing and absorption, the best so far (strict "<") and the inertia damping, on the
+    loop's own copies of X, V and fitness, moved in place.
 
     ``params`` = (damping, harmonised, phi, horizon T_m, tau1, tau2, exemplar, top_q,
     resplit); ``completed`` the generations done before. Returns (X, V, fitness, first,
