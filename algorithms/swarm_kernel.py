@@ -179,12 +179,32 @@ def drawn_pair_move(words, buffer, X, V, fitness, first, second, A, w, phi, lowe
     """``pair_move`` with ``tpcso.learn``'s draws made here, in its order, on the generator's
     words (``uniform.stream``): each half's permutation (numpy's shuffle of a copy), then
     r1, r2, r3."""
-    perm0, perm1 = first.copy(), second.copy()
-    shuffle_kernel(perm0, words, buffer)
-    shuffle_kernel(perm1, words, buffer)
+    perm0, perm1 = _drawn_pairs(words, buffer, first, second)
     R = np.empty((3, perm0.shape[0] // 2 + perm1.shape[0] // 2, X.shape[1]))
     _fill_words(R.reshape(-1), words)
     return pair_move(X, V, fitness, perm0, perm1, A, R, w, phi, lower, upper)
+
+
+@njit(cache=True)
+def _drawn_pairs(words, buffer, first, second):
+    """Each half's permutation, numpy's shuffle of a copy (``tpcso.learn``'s first draws)."""
+    perm0, perm1 = first.copy(), second.copy()
+    shuffle_kernel(perm0, words, buffer)
+    shuffle_kernel(perm1, words, buffer)
+    return perm0, perm1
+
+
+@njit(cache=True)
+def drawn_pair_move_into(words, buffer, X, V, fitness, first, second, A, w, phi, lower,
+                         upper, R, losers, Vm, Xn):
+    """``drawn_pair_move`` into the caller's arrays, its r1, r2, r3 into R (3, M, D): the
+    losers into ``losers``, their new positions into Xn and their new velocities into Vm,
+    each in its pair's row (a run's loop allocates them once)."""
+    perm0, perm1 = _drawn_pairs(words, buffer, first, second)
+    _fill_words(R.reshape(-1), words)
+    start = _half(X, V, fitness, perm0, 0, A, R, 0, w, phi, lower, upper, losers, Vm, Xn,
+                  True)
+    _half(X, V, fitness, perm1, 1, A, R, start, w, phi, lower, upper, losers, Vm, Xn, True)
 
 
 @njit(cache=True)
@@ -313,7 +333,7 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
                      kernel, words, buffer, completed, iterations):
     """``iterations`` TPCSO generations in one loop, each ``tpcso.sweep``'s: a new split
     (``resplit``: numpy's permutation of 0..N-1, its halves sorted), the phase's attractors
-    (``phase_attractors_kernel``), ``drawn_pair_move``'s draws and moves, ``price_absorb``'s
+    (``phase_attractors_kernel``), ``drawn_pair_move_into``, ``price_absorb``'s
     pricing and absorption, the best so far (strict "<") and the inertia damping, on the
     loop's own copies of X, V and fitness, moved in place.
 
@@ -345,16 +365,9 @@ def pair_terrain_run(X, V, fitness, first, second, best_x, best_f, w, params, lo
         current = 1 if tau < tau1 else (2 if tau < tau2 else 3)
         A = phase_attractors_kernel(X, fitness, first, second, best_x, current, exemplar,
                                     top_q)
-        # pair, compete and move the losers (``drawn_pair_move``'s draws, in its order)
-        perm0, perm1 = first.copy(), second.copy()
-        shuffle_kernel(perm0, words, buffer)
-        shuffle_kernel(perm1, words, buffer)
-        _fill_words(R.reshape(-1), words)
-        moved = w if harmonised else 1.0
-        start = _half(X, V, fitness, perm0, 0, A, R, 0, moved, phi, lower, upper, losers, Vm,
-                      Xn, True)
-        _half(X, V, fitness, perm1, 1, A, R, start, moved, phi, lower, upper, losers, Vm, Xn,
-              True)
+        # pair, compete and move the losers
+        drawn_pair_move_into(words, buffer, X, V, fitness, first, second, A,
+                             w if harmonised else 1.0, phi, lower, upper, R, losers, Vm, Xn)
         # price and absorb them (``price_absorb``), their velocities too
         f = costs[t]
         if not cost_swarm(Xn, f, *kernel):
