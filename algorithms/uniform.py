@@ -131,15 +131,42 @@ _AL_HI, _AL_LO = _split(pow(MULTIPLIER, LANES, 1 << 128))
 _GL_HI, _GL_LO = _split(sum(pow(MULTIPLIER, k, 1 << 128) for k in range(LANES)) & MASK)
 _M32, _S32 = np.uint64(0xFFFFFFFF), np.uint64(32)  # the low-half mask, the half shift
 _AL0, _AL1 = _AL_LO & _M32, _AL_LO >> _S32
+# the exponents of 0.5 and 2^31: a 32-bit integer under 2^52 in the mantissa reads as
+# 0.5 + m 2^-53 or 2^31 + m 2^-21 (_lane_double)
+_HALF, _TWO31, _BIAS = np.uint64(0x3FE0000000000000), np.uint64(0x41E0000000000000), \
+    2.0 ** 31 + 0.5
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The float64 whose bits are the uint64 x (a bit cast, no conversion)."""
+    if x != types.uint64:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.uint64), codegen
+
+
+@njit(cache=True, inline="always")
+def _lane_double(hi, lo):
+    """``_double`` in operations that have vector instructions without AVX-512 (a 64-bit
+    integer to double has none, and the compiler converts lane by lane): m = x >> 11 < 2^53
+    in two halves of the mantissa, (2^31 + hi(m) 2^-21 - 2^31 - 0.5) + (0.5 + lo(m) 2^-53),
+    where every operation is exact, so the double is m 2^-53, as ``_double``'s."""
+    m = _xsl_rr(hi, lo) >> np.uint64(11)
+    return (_bits(_TWO31 | (m >> _S32)) - _BIAS) + _bits(_HALF | (m & _M32))
 
 
 @njit(cache=True)
 def _fill_lanes(out, words):
     """``_fill`` for n >= LANES draws on the state words, in place, with LANES chains whose
     steps the compiler turns into vector instructions: a 64 x 64 -> 128-bit product has no
-    vector instruction, so its upper half is formed from four 32-bit products, which do;
-    the low halves and the carry are exact integer operations too (x 1.2 faster than four
-    chains for 30,000 doubles). On a CPU with AVX-512 IFMA the blocks after the first are
+    vector instruction, so its upper half is formed from four 32-bit products, which do,
+    and its lower half from the same four; the carry is an exact integer operation too, and
+    the double is formed as ``_lane_double`` (x 1.2 faster than four chains for 30,000
+    doubles on the Intel VM). On a CPU with AVX-512 IFMA the blocks after the first are
     ``pcg_blocks``' loop instead (the same states and doubles)."""
     n = out.shape[0]
     hi, lo = np.empty(LANES, np.uint64), np.empty(LANES, np.uint64)
@@ -163,11 +190,11 @@ def _fill_lanes(out, words):
             p00, p01, p10, p11 = x0 * _AL0, x0 * _AL1, x1 * _AL0, x1 * _AL1
             middle = (p00 >> _S32) + (p01 & _M32) + (p10 & _M32)
             upper = p11 + (p01 >> _S32) + (p10 >> _S32) + (middle >> _S32)  # of s_lo a_lo
-            new_lo = s_lo * _AL_LO + cl_lo
+            new_lo = ((p00 & _M32) | (middle << _S32)) + cl_lo  # its lower half, + c's
             carry = np.uint64(1) if new_lo < cl_lo else zero
             new_hi = upper + s_lo * _AL_HI + s_hi * _AL_LO + cl_hi + carry
             hi[j], lo[j] = new_hi, new_lo
-            out[base + j] = _double(new_hi, new_lo)
+            out[base + j] = _lane_double(new_hi, new_lo)
     h, l = hi[LANES - 1], lo[LANES - 1]  # s_{blocks L}, then the tail one step at a time
     for j in range(blocks * LANES, n):
         h, l = _mul_add(h, l, _A_HI, _A_LO, words[3], words[2])
