@@ -5,16 +5,12 @@ Weiszfeld, Tohoku Math. J. 43 (1937) 355-386; used by FWL-PSO (Nguyen, Kwok, Ha,
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
-
-# OpenBLAS runs dgemv on one thread below m n = 2304 * GEMM_MULTITHREAD_THRESHOLD (4): the
-# compiled steps stay there, where numpy's BLAS and numba's (scipy's) cannot split the sums
-# differently for different thread counts
-ONE_THREAD_GEMV = 2304 * 4
 
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
@@ -29,11 +25,11 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     points' spread (docs/fidelity.md §F2).
 
     The steps run compiled (``fermat_weber_kernel.weiszfeld``, bit-identical to
-    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` of fewer
-    than 9216 numbers and a (D,) start; anything else takes the reference.
+    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` and a (D,)
+    start; anything else takes the reference.
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
-    if not (P.flags.c_contiguous and eta.flags.c_contiguous and P.size < ONE_THREAD_GEMV) or (
+    if not (P.flags.c_contiguous and eta.flags.c_contiguous) or (
             start is not None and np.shape(start) != (P.shape[1],)) or not kernel_agrees():
         return geometric_median_reference(points, weights, iterations, start, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
@@ -45,7 +41,7 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
 @cache
 def kernel_agrees() -> bool:
     """Whether this machine's numpy sums as the kernel does (einsum's lanes, the pairwise
-    sum, the BLAS behind ``@``): probed once on fixed random data; False keeps the reference
+    sum, ``weighted_rows``): probed once on fixed random data; False keeps the reference
     (a numpy built for another baseline, e.g. with FMA, would sum einsum's rows otherwise)."""
     rng = np.random.default_rng(1937)
     for p, dim in ((1, 1), (9, 1), (7, 3), (25, 30), (40, 64), (130, 9)):
@@ -54,9 +50,28 @@ def kernel_agrees() -> bool:
         kernel.row_square_norms(P, F, d)
         kernel.weighted_point_sum(w, P, out)
         if not (np.array_equal(d, np.einsum("ij,ij->i", diff, diff))
-                and np.array_equal(out, w @ P) and kernel.vector_sum(w) == w.sum()):
+                and np.array_equal(out, weighted_rows(w, P)) and kernel.vector_sum(w) == w.sum()):
             return False
     return True
+
+
+def weighted_rows(w: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """sum_i w_i P_i for (p,) weights and (p, D) points: the rows added in order,
+    w_0 P_0 + w_1 P_1 + ..., each product rounded before its sum. The same numbers on every
+    machine: numpy's ``w @ P`` hands the sum to BLAS, whose kernels add in an order of their
+    own for each CPU (OpenBLAS's Haswell and SkylakeX dgemv differ in the last bits, and so
+    did FWL-PSO's runs on an AMD and an Intel machine)."""
+    total = w[0] * P[0]
+    for i in range(1, P.shape[0]):
+        total = total + w[i] * P[i]
+    return total
+
+
+def euclidean_norm(v: np.ndarray) -> float:
+    """||v||_2 as the correctly rounded sum of the rounded squares, then its square root: the
+    same on every machine (``np.linalg.norm`` of a vector is BLAS's ddot, whose order is the
+    CPU's kernel's)."""
+    return math.sqrt(math.fsum(float(x) * float(x) for x in np.ravel(v)))
 
 
 def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,
@@ -72,7 +87,7 @@ def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,
     if iterations < 0:
         raise ValueError(f"geometric_median: iterations must be >= 0, got {iterations}")
     if tol is None:
-        spread = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+        spread = euclidean_norm(P.max(axis=0) - P.min(axis=0))
         tol = 1e-12 * max(spread, 1e-300)
     return P, eta, tol
 
@@ -83,7 +98,8 @@ def geometric_median_reference(points: np.ndarray, weights: np.ndarray | None = 
     """``geometric_median`` in plain numpy: the readable reference of the compiled steps."""
     P, eta, tol = _checked(points, weights, iterations, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
-    F = (eta @ P) / eta.sum() if start is None else np.asarray(start, dtype=np.float64).copy()
+    F = weighted_rows(eta, P) / eta.sum() if start is None else \
+        np.asarray(start, dtype=np.float64).copy()
     for _ in range(iterations):
         diff = P - F
         d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
@@ -91,5 +107,5 @@ def geometric_median_reference(points: np.ndarray, weights: np.ndarray | None = 
             return P[int(np.argmax(d <= tol))].copy()
         # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
         inv = eta / d
-        F = (inv @ P) / inv.sum()
+        F = weighted_rows(inv, P) / inv.sum()
     return F

@@ -10,10 +10,10 @@ same float operations in the same order, each numpy call replaced by a loop that
   pair at a time, and the row is ``0 + (lane_0 + lane_1)``;
 - ``a.sum()`` on a contiguous vector: ``numpy_float.vector_sum`` (numpy's pairwise summation: eight
   accumulators up to 128 items, halves of a multiple of eight above);
-- ``inv @ P``: numpy hands a C-contiguous (p, D) matrix with D >= 2 to BLAS dgemv and, when
-  D == 1, the (p,) @ (p,) product to ddot; numba's ``np.dot`` makes the same calls (to
-  scipy's OpenBLAS build). Measured equal on this machine's OpenBLAS (SkylakeX kernels),
-  ``tests/test_fermat_weber_kernel.py`` checks it on every run;
+- ``fermat_weber.weighted_rows(w, P)``, sum_i w_i P_i: the rows added in order, each product
+  rounded before its sum, so the same on any machine (numpy's ``w @ P`` goes to BLAS, whose
+  kernels sum in an order of their own for each CPU: OpenBLAS's Haswell and SkylakeX dgemv
+  differ in the last bits);
 - ``d.min() <= tol``: numpy's minimum propagates NaN, so a NaN distance blocks the early exit.
 
 Only a C-contiguous float64 ``P`` takes this path (other layouts reach BLAS another way);
@@ -60,11 +60,14 @@ def row_square_norms(P, F, d):
 
 @njit(cache=True)
 def weighted_point_sum(w, P, out):
-    """``out[:] = w @ P`` through the BLAS call numpy makes (dgemv; ddot when D == 1)."""
-    if P.shape[1] == 1:
-        out[0] = np.dot(w, P.reshape(P.shape[0]))
-    else:
-        np.dot(w, P, out)
+    """``out[:] = fermat_weber.weighted_rows(w, P)``: out = w_0 P_0, then out += w_i P_i for
+    i = 1 .. p-1 (a product, then a sum: no fused multiply-add)."""
+    p, dim = P.shape
+    for k in range(dim):
+        out[k] = w[0] * P[0, k]
+    for i in range(1, p):
+        for k in range(dim):
+            out[k] = out[k] + w[i] * P[i, k]
 
 
 @njit(cache=True)
@@ -114,7 +117,8 @@ def weiszfeld(P, eta, F, iterations, tol):
 
 @njit(cache=True)
 def centroid(P, eta):
-    """F_1 = (eta @ P) / eta.sum(), the weighted centroid (docs/fidelity.md §F1)."""
+    """F_1 = weighted_rows(eta, P) / eta.sum(), the weighted centroid (docs/fidelity.md
+    §F1)."""
     F = np.empty(P.shape[1])
     weighted_point_sum(eta, P, F)
     total = vector_sum(eta)

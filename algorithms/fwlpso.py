@@ -18,7 +18,7 @@ import numpy as np
 
 from uavbench.algorithms import fermat_weber_kernel, pso
 from uavbench.algorithms.base import Algorithm, Sweeps, evolve, stable_order
-from uavbench.algorithms.fermat_weber import ONE_THREAD_GEMV, geometric_median, kernel_agrees
+from uavbench.algorithms.fermat_weber import euclidean_norm, geometric_median, kernel_agrees
 from uavbench.checks import check_choice, check_positive_int
 
 
@@ -64,9 +64,8 @@ def fermat_weber_attractor(params: Params, state: State,
     numbers as ``fermat_weber_attractor_reference`` (tested), which takes the rest."""
     start = previous if params.weiszfeld_start == "previous" else None
     dim = state.Xp.shape[1]
-    if (params.elite_count * dim < ONE_THREAD_GEMV and state.Xp.dtype == np.float64
-            and state.Jp.dtype == np.float64 and (start is None or np.shape(start) == (dim,))
-            and kernel_agrees()):
+    if (state.Xp.dtype == np.float64 and state.Jp.dtype == np.float64
+            and (start is None or np.shape(start) == (dim,)) and kernel_agrees()):
         F = fermat_weber_kernel.elite_median(
             state.Jp, state.Xp, params.elite_count, params.elite_pool == "finite",
             params.weiszfeld_iterations, _tolerance(state),
@@ -81,7 +80,7 @@ _EMPTY = np.empty(0)
 
 def _tolerance(state: State) -> float:
     # eq. (14)'s coincidence test: 1e-12 times the box's diagonal (docs/fidelity.md §F2)
-    return 1e-12 * float(np.linalg.norm(state.upper - state.lower))
+    return 1e-12 * euclidean_norm(state.upper - state.lower)
 
 
 def fermat_weber_attractor_reference(params: Params, state: State,
@@ -117,8 +116,7 @@ def sweeps(params: Params, state: State, rng: np.random.Generator,
     (``fermat_weber_kernel.elite_median``); None where ``fermat_weber_attractor`` would not
     take that call."""
     dim = state.Xp.shape[1]
-    if not (params.elite_count * dim < ONE_THREAD_GEMV and kernel_agrees()) or \
-            state.Xp.dtype != np.float64 or np.shape(state.attractor) != (dim,):
+    if not kernel_agrees() or state.Xp.dtype != np.float64 or np.shape(state.attractor) != (dim,):
         return None
     fwl = (int(params.elite_count), params.elite_pool == "finite",
            int(params.weiszfeld_iterations), _tolerance(state),

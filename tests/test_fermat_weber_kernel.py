@@ -1,12 +1,16 @@
 """The compiled Weiszfeld steps (algorithms/fermat_weber_kernel.py) against the numpy reference.
 
 Bit for bit: each compiled piece repeats one numpy call (einsum's row sums of squares, the
-pairwise ``sum``, the BLAS ``@``), and ``geometric_median`` repeats
-``geometric_median_reference`` on random points of many shapes, with ties, starts on a
-point (eq. 14, second branch), weights, infinite and NaN coordinates.
+pairwise ``sum``) or ``weighted_rows`` (the rows added in order, not BLAS's ``@``), and
+``geometric_median`` repeats ``geometric_median_reference`` on random points of many
+shapes, with ties, starts on a point (eq. 14, second branch), weights, infinite and NaN
+coordinates.
 """
 
 from __future__ import annotations
+
+import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -14,9 +18,11 @@ from bits import same_bits
 
 from uavbench.algorithms import fermat_weber_kernel as kernel
 from uavbench.algorithms.fermat_weber import (
+    euclidean_norm,
     geometric_median,
     geometric_median_reference,
     kernel_agrees,
+    weighted_rows,
 )
 
 
@@ -41,15 +47,29 @@ def test_row_square_norms_equal_einsum(dim):
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
-def test_weighted_point_sum_equals_matmul(dim):
-    # numpy's (p,) @ (p, D) goes to BLAS (dgemv; ddot when D == 1), numba's np.dot too;
-    # the sizes geometric_median compiles (p D < 9216, one BLAS thread)
+def test_weighted_point_sum_equals_the_rows_added_in_order(dim):
     rng = np.random.default_rng(dim)
-    for p in [q for q in (*range(1, 41), 64, 127, 128, 129, 140, 300, 500) if q * dim < 9216]:
+    for p in (*range(1, 41), 64, 127, 128, 129, 140, 300, 500):
         P, w = _points(rng, p, dim), rng.uniform(0.0, 1.0, size=p)
         out = np.empty(dim)
         kernel.weighted_point_sum(w, P, out)
-        assert same_bits(out, w @ P), (p, dim)
+        assert same_bits(out, weighted_rows(w, P)), (p, dim)
+        if p in (1, 7, 129) and dim in (1, 30):  # in order, one Python float at a time
+            for k in range(dim):
+                total = float(w[0]) * float(P[0, k])
+                for i in range(1, p):
+                    total = total + float(w[i]) * float(P[i, k])
+                assert out[k] == total, (p, dim, k)
+
+
+def test_the_norm_is_the_rounded_sum_of_squares():
+    # the tolerances' norm (fsum of the rounded squares), not BLAS's ddot
+    rng = np.random.default_rng(5)
+    for dim in (1, 3, 30, 64):
+        v = rng.normal(size=dim) * 10.0 ** rng.uniform(-3, 3)
+        expected = math.sqrt(float(sum(Fraction(float(x) * float(x)) for x in v)))
+        assert euclidean_norm(v) == pytest.approx(expected, rel=1e-15)
+    assert euclidean_norm(np.array([3.0, 4.0])) == 5.0
 
 
 def _case(rng: np.random.Generator, trial: int):
