@@ -35,6 +35,7 @@ from uavbench.algorithms.base import (
     uniform_in_box,
 )
 from uavbench.algorithms.normal import compiled, standard_normal
+from uavbench.algorithms.numpy_float import exp_each
 from uavbench.algorithms.uniform import LEMIRE_MAX, integers, stream, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
@@ -135,14 +136,14 @@ def roulette_terms(fitness: np.ndarray, worst: float,
     """``roulette_weights`` as (weights, their sum): P = weights / sum."""
     if pressure > 0 and math.isfinite(worst) and worst > 0:
         # the masked path below, unmasked: an infinite cost's exp(-inf) is its weight 0
-        weights = np.exp(-pressure * fitness / worst)
+        weights = exp_each(np.ascontiguousarray(-pressure * fitness / worst, dtype=np.float64))
         total = weights.sum()
         if total > 0:
             return weights, total
     finite = np.isfinite(fitness)
     weights = np.zeros(fitness.shape[0])
     if np.isfinite(worst) and worst > 0:
-        weights[finite] = np.exp(-pressure * fitness[finite] / worst)
+        weights[finite] = exp_each(-pressure * fitness[finite] / worst)
     if not weights.sum() > 0:  # no finite cost or J_worst <= 0: uniform over the finite ones
         weights = finite.astype(np.float64) if finite.any() else np.ones(fitness.shape[0])
     return weights, weights.sum()

@@ -15,10 +15,9 @@ ask's order (tested against ask and tell in tests/test_sweeps.py).
 from __future__ import annotations
 
 import numpy as np
-from numba import objmode
 
 from uavbench.algorithms.normal import standard_normal_kernel
-from uavbench.algorithms.numpy_float import np_clip, numpy_exp, stable_argsort, vector_sum
+from uavbench.algorithms.numpy_float import exp_each, np_clip, stable_argsort, vector_sum
 from uavbench.algorithms.uniform import _fill_words, integers_kernel, next_double
 from uavbench.jit import njit
 from uavbench.problems.terrain.kernel import cost_swarm
@@ -214,7 +213,7 @@ def _finite_max(f, worst):
 def ga_terrain_run(X, fitness, worst, lower, upper, settings, kernel, words, buffer,
                    iterations):
     """``iterations`` GA generations in one loop, each ``ga.ask`` then ``ga.tell`` with the
-    roulette selection: the weights exp(-beta J_i / J_worst) (numpy's exp, called from here)
+    roulette selection: the weights exp(-beta J_i / J_worst) (the C library's exp, ``exp_each``)
     and their pairwise sum (``ga.roulette_terms``), the wheel's r (``roulette_kernel``), the
     blend factors alpha, the mutants' parents, sort keys and normals, in that order on the
     generator's words; ``offspring_kernel``, the costs (``kernel.cost_swarm``), then
@@ -240,8 +239,7 @@ def ga_terrain_run(X, fitness, worst, lower, upper, settings, kernel, words, buf
             return X, fitness, worst, t, True, costs[:t], bests[:t]
         for i in range(n):
             exponent[i] = (-beta * fitness[i]) / worst
-        with objmode(weights="float64[:]"):
-            weights = numpy_exp(exponent)
+        weights = exp_each(exponent)
         total = vector_sum(weights)
         if not total > 0:
             return X, fitness, worst, t, True, costs[:t], bests[:t]

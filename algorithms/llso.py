@@ -38,6 +38,7 @@ from uavbench.algorithms.base import (
     stable_order,
     uniform_in_box,
 )
+from uavbench.algorithms.numpy_float import exp_each
 from uavbench.algorithms.uniform import integers, integers_below, stream, uniform
 from uavbench.checks import check_bool, check_positive_int, check_range
 
@@ -223,19 +224,18 @@ def level_highs(n: int, nl: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:
-    """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow."""
-    with np.errstate(under="ignore"):  # a vanishing weight is exactly 0
-        z = np.exp(pressure * (records - records.max()))
+    """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow (the C
+    library's exp, ``numpy_float.exp_each``)."""
+    z = exp_each(np.ascontiguousarray(pressure * (records - records.max()), dtype=np.float64))
     return z / z.sum()
 
 
 def choose_level(records: np.ndarray, pressure: float, rng: np.random.Generator) -> int:
     """``roulette(level_probabilities(records, pressure), rng)``: the same draw and index
-    (tested bit for bit), numpy's exp between two compiled passes (``swarm_kernel``)."""
+    (tested bit for bit), in compiled passes (``swarm_kernel``)."""
     from uavbench.algorithms.swarm_kernel import level_shift, roulette_pick  # numba: first use
 
-    with np.errstate(under="ignore"):  # a vanishing weight is exactly 0
-        z = np.exp(level_shift(records, float(pressure)))
+    z = exp_each(level_shift(records, float(pressure)))
     return roulette_pick(z, 1.0 - rng.random())
 
 

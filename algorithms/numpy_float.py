@@ -12,11 +12,16 @@ two halves, the first a multiple of 8. The kernels of the optimizers (Weiszfeld'
 SHADE's Lehmer means, LL-PSO's level roulette) sum through it; tested against ``np.sum`` in
 tests/test_numpy_float.py.
 
-``numpy_exp`` is numpy's own exp, for the compiled loops to call through numba's objmode
-where a weight must be numpy's to the last bit (LL-PSO's levels, GA's roulette).
+``exp_each(x)`` is exp of each item by the C library's ``exp`` (numba's ``math.exp``), for
+the weights that pick an index (LL-PSO's levels, GA's roulette): the readable code and the
+compiled loops call it alike. Not ``np.exp``: numpy has a SIMD exp of its own where the CPU
+has AVX-512 and calls the C library's elsewhere, and the two differ in the last bit of some
+values, which moved a roulette's pick between machines.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -170,9 +175,11 @@ def stable_argsort(values):
     return order
 
 
-def numpy_exp(x: np.ndarray) -> np.ndarray:
-    """numpy's exp (its SIMD loop, whose last bit numba's exp need not share), for compiled
-    loops through numba's objmode (LL-PSO's level roulette, GA's roulette weights): a
-    vanishing weight is exactly 0, without a warning."""
-    with np.errstate(under="ignore"):
-        return np.exp(x)
+@njit(cache=True)
+def exp_each(x: np.ndarray) -> np.ndarray:
+    """exp of each item of a 1-D float64 array by the C library (``math.exp``), a new array:
+    a vanishing weight is exactly 0, without a warning."""
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = math.exp(x[i])
+    return out

@@ -26,13 +26,12 @@ compiled cost and absorbed in one pass (tests/test_swarm_sweeps.py).
 from __future__ import annotations
 
 import numpy as np
-from numba import objmode
 
 from uavbench.algorithms.fermat_weber_kernel import stable_head
 from uavbench.algorithms.numpy_float import (
     copy_row,
+    exp_each,
     np_clip,
-    numpy_exp,
     stable_argsort,
     vector_sum,
 )
@@ -400,7 +399,7 @@ def relative_improvement(previous, current):
 def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, lower, upper,
                       kernel, words, buffer, iterations, evaluations):
     """LL-PSO generations in one loop, each ``llso.sweep``'s: NL by roulette on
-    exp(pressure r_k) (numpy's exp, called from here: numba's could round otherwise; the
+    exp(pressure r_k) (the C library's exp, ``exp_each``, as ``choose_level``; the
     draw 1 - U as ``choose_level``'s), the stable order of the costs, ``drawn_level_move``,
     ``price_absorb``, the best so far (strict "<"), r_k and the inertia damping. It moves its
     own copies of X, V and fitness in place (``drawn_level_move_into``, ``absorb_into``) and
@@ -428,8 +427,7 @@ def level_terrain_run(X, V, fitness, records, best_x, best_f, w, params, pool, l
     for t in range(iterations):
         # NL by roulette (docs/fidelity.md §L2, step 1)
         shift = level_shift(records, pressure)
-        with objmode(z="float64[:]"):
-            z = numpy_exp(shift)
+        z = exp_each(shift)
         k = roulette_pick(z, 1.0 - next_double(words))
         nl = pool[k]
         # the levels: the stable ascending order, LS ranks each (step 2)

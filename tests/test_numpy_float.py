@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 from bits import SPECIAL, same_bits
 
 from uavbench.algorithms.numpy_float import (
     copy_row,
+    exp_each,
     np_clip,
     np_maximum,
     np_minimum,
@@ -101,3 +103,16 @@ def test_stable_argsort_is_numpys_stable_argsort():
         assert got.dtype == np.int64 and np.array_equal(got, expected), (trial, n, kind)
     strided = rng.standard_normal(200)[::2]  # a view that is not contiguous
     assert np.array_equal(stable_argsort(strided), np.argsort(strided, kind="stable"))
+
+
+def test_exp_each_is_the_c_librarys_exp():
+    # the roulettes' weights: math.exp item by item (never np.exp, whose last bit is the
+    # CPU's: numpy's own SIMD exp where there is AVX-512), no warning on underflow
+    rng = np.random.default_rng(13)
+    x = np.concatenate([rng.uniform(-800.0, 10.0, 5000), [0.0, -0.0, -np.inf, 1000.0]])
+    got = exp_each(x)
+    for v, g in zip(x, got, strict=True):
+        expected = math.exp(v) if v < 709.0 else math.inf
+        assert g == expected, v
+    assert got[-2] == 0.0 and got[-1] == math.inf and np.isnan(exp_each(np.array([np.nan]))[0])
+    assert exp_each(np.empty(0)).shape == (0,)
