@@ -16,7 +16,7 @@ same float operations in the same order, each numpy call replaced by a loop that
   differ in the last bits);
 - ``d.min() <= tol``: numpy's minimum propagates NaN, so a NaN distance blocks the early exit.
 
-Only a C-contiguous float64 ``P`` takes this path (other layouts reach BLAS another way);
+Only a C-contiguous float64 ``P`` takes this path;
 ``fermat_weber.geometric_median`` falls back to the reference for the rest.
 """
 

@@ -15,8 +15,8 @@ tests/test_numpy_float.py.
 ``exp_each(x)`` is exp of each item by the C library's ``exp`` (numba's ``math.exp``), for
 the weights that pick an index (LL-PSO's levels, GA's roulette): the readable code and the
 compiled loops call it alike. Not ``np.exp``: numpy has a SIMD exp of its own where the CPU
-has AVX-512 and calls the C library's elsewhere, and the two differ in the last bit of some
-values, which moved a roulette's pick between machines.
+has AVX-512 and calls the C library's elsewhere, and the two need not agree to the last
+bit, which can move a roulette's pick from one machine to another.
 """
 
 from __future__ import annotations
