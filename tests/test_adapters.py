@@ -17,7 +17,8 @@ from uavbench.testing import check_algorithm
 
 LIBRARIES = {"cmaes": "cma", "nevergrad": "nevergrad", "pymoo": "pymoo"}
 CASES = [("cmaes", {}), ("nevergrad", {"optimizer": "TwoPointsDE", "budget": 10_000}),
-         ("nevergrad", {"optimizer": "NGOpt", "budget": 10_000}),
+         pytest.param("nevergrad", {"optimizer": "NGOpt", "budget": 10_000},
+                      marks=pytest.mark.slow),  # 21 s on the 2-core AMD VM
          ("pymoo", {"optimizer": "GA"}), ("pymoo", {"optimizer": "DE"}),
          ("pymoo", {"optimizer": "PSO"})]
 

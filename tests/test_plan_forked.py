@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 SCRIPT = """
 import json, sys
 from hydra import compose, initialize_config_module
@@ -25,6 +27,7 @@ def _plan(n_jobs: int, results: str) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # two whole plans in fresh processes: 29 s on the 2-core AMD VM
 def test_forked_planners_give_the_serial_plan(tmp_path):
     serial, forked = _plan(1, str(tmp_path)), _plan(2, str(tmp_path))
     assert forked["forked"] and not serial["forked"]  # the two paths were taken

@@ -175,6 +175,7 @@ SMALL = ["sweep.problems=[sphere]", "sweep.seeds=[0,1]", "budget.iterations=5",
          "sensitivity.parameters.elite_count.high=20", "n_jobs=1", "progress=false"]
 
 
+@pytest.mark.slow  # 16 s on the 2-core AMD VM
 def test_a_small_sobol_experiment_runs_through_the_sweep_and_the_report(tmp_path):
     overrides = rewrite(["experiment=sensitivity_sobol", f"results_dir={tmp_path}", *SMALL])
     with initialize_config_dir(config_dir=CONFIGS, version_base="1.3"):
