@@ -71,7 +71,7 @@ def euclidean_norm(v: np.ndarray) -> float:
     """||v||_2 as the correctly rounded sum of the rounded squares, then its square root: the
     same on every machine (``np.linalg.norm`` of a vector is BLAS's ddot, whose order is the
     CPU's kernel's)."""
-    return math.sqrt(math.fsum(float(x) * float(x) for x in np.ravel(v)))
+    return math.sqrt(math.fsum(np.square(np.ravel(v))))
 
 
 def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,

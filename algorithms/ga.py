@@ -136,7 +136,7 @@ def roulette_terms(fitness: np.ndarray, worst: float,
     """``roulette_weights`` as (weights, their sum): P = weights / sum."""
     if pressure > 0 and math.isfinite(worst) and worst > 0:
         # the masked path below, unmasked: an infinite cost's exp(-inf) is its weight 0
-        weights = exp_each(np.ascontiguousarray(-pressure * fitness / worst, dtype=np.float64))
+        weights = exp_each(-pressure * fitness / worst)
         total = weights.sum()
         if total > 0:
             return weights, total

@@ -226,7 +226,7 @@ def level_highs(n: int, nl: int) -> tuple[np.ndarray, np.ndarray]:
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:
     """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow (the C
     library's exp, ``numpy_float.exp_each``)."""
-    z = exp_each(np.ascontiguousarray(pressure * (records - records.max()), dtype=np.float64))
+    z = exp_each(pressure * (records - records.max()))
     return z / z.sum()
 
 

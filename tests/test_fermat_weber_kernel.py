@@ -64,11 +64,12 @@ def test_weighted_point_sum_equals_the_rows_added_in_order(dim):
 
 def test_the_norm_is_the_rounded_sum_of_squares():
     # the tolerances' norm (fsum of the rounded squares), not BLAS's ddot
+    # (exact: the rounded sum of the exact Fractions; np.linalg.norm misses 11 of these 100)
     rng = np.random.default_rng(5)
-    for dim in (1, 3, 30, 64):
+    for dim in (1, 3, 30, 64) * 25:
         v = rng.normal(size=dim) * 10.0 ** rng.uniform(-3, 3)
         expected = math.sqrt(float(sum(Fraction(float(x) * float(x)) for x in v)))
-        assert euclidean_norm(v) == pytest.approx(expected, rel=1e-15)
+        assert euclidean_norm(v) == expected
     assert euclidean_norm(np.array([3.0, 4.0])) == 5.0
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from bits import same_bits
@@ -122,13 +124,13 @@ def test_roulette_weights_fast_path_equals_the_masked_one(fitness):
             finite = np.isfinite(fitness)
             ref = np.zeros(3)
             if np.isfinite(worst) and worst > 0:
-                ref[finite] = np.exp(-pressure * fitness[finite] / worst)
+                ref[finite] = [math.exp(v) for v in -pressure * fitness[finite] / worst]
             if not ref.sum() > 0:
                 ref = finite.astype(np.float64) if finite.any() else np.ones(3)
             assert same_bits(w, ref / ref.sum())
     f = rng.random(500) * 100
-    assert same_bits(ga.roulette_weights(f, 100.0, 8.0),
-                 np.exp(-8.0 * f / 100.0) / np.exp(-8.0 * f / 100.0).sum())
+    e = np.array([math.exp(v) for v in -8.0 * f / 100.0])  # the C library's exp
+    assert same_bits(ga.roulette_weights(f, 100.0, 8.0), e / e.sum())
 
 
 @pytest.mark.parametrize("kind", ["smooth", "inf", "allinf", "nonpositive"])
