@@ -75,7 +75,8 @@ def launch(hydra_main: Callable[[], None], argv: Sequence[str] | None, prog: str
     try:
         sys.argv = [prog, *rewrite(argv)]
         register_algorithm_configs(argv)
-        register_suite_configs()
+        if names_suite_instances(argv):
+            register_suite_configs()
         hydra_main()
     except Exception as error:
         if debug:
@@ -113,6 +114,25 @@ def register_suite_configs() -> None:
     from uavbench.problems.terrain.suite import register_configs
 
     register_configs()
+
+
+def names_suite_instances(argv: Sequence[str]) -> bool:
+    """Whether the command line, or the config file of an experiment it names, names a suite
+    instance: only then are the suite's config nodes stored (Hydra copies every stored node
+    at each compose: 60 of them made a compose a third slower). ``sweep.plan`` stores them
+    too when the grid's problems name one."""
+    from uavbench.paths import configs_dir
+    from uavbench.problems.terrain.suite import mentions_instance
+
+    texts = list(argv)
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        if key.lstrip("+~") != "experiment":
+            continue
+        for name in value.split(","):  # one experiment, or a multirun's choices
+            path = configs_dir() / "experiment" / f"{name.strip()}.yaml"
+            texts.append(path.read_text() if name.strip() and path.is_file() else "")
+    return mentions_instance("\n".join(texts))
 
 
 def _message(error: BaseException) -> str:

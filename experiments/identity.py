@@ -79,14 +79,28 @@ def _source(module: str) -> Path | None:
     return Path(file).resolve() if file else None
 
 
-def _imported(path: Path) -> list[str]:
-    names = []
-    for node in ast.walk(ast.parse(path.read_bytes())):
+def _imported(path: Path) -> tuple[str, ...]:
+    stat = path.stat()  # an edited file is parsed again
+    return _imported_names(path, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=1024)
+def _imported_names(path: Path, mtime_ns: int, size: int) -> tuple[str, ...]:
+    """The modules (and ``module.name``s) a file imports absolutely, at any depth.
+
+    Imports are statements: the walk skips expressions, most of a module's nodes (a sixth
+    of the time of ``ast.walk``); each file is parsed once however many optimizers use it.
+    """
+    names: list[str] = []
+    todo = [ast.parse(path.read_bytes())]
+    while todo:
+        node = todo.pop()
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
         elif isinstance(node, ast.Import):
             names += [a.name for a in node.names]
-    return names
+        todo += [child for child in ast.iter_child_nodes(node) if not isinstance(child, ast.expr)]
+    return tuple(names)
 
 
 def _hash_files(files: tuple[Path, ...]) -> str:

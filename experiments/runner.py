@@ -9,13 +9,15 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from uavbench.algorithms.base import Algorithm
 from uavbench.problems.base import Problem
+
+if TYPE_CHECKING:  # pandas is imported when a curve is first asked for (not in workers)
+    import pandas as pd
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,8 @@ class RunResult:
         Made from ``trace`` when first asked for (a DataFrame costs some 0.7 ms a run
         inside the protocol, as much as 4 % of a 15 ms run; the store writes ``trace``
         without one)."""
+        import pandas as pd
+
         return pd.DataFrame(self.trace)
 
 

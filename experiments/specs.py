@@ -126,7 +126,7 @@ def execute(spec: dict) -> tuple[dict | None, bool]:
 def _fill_single(spec: dict, directory: Path) -> dict:
     algorithm = get_algorithm(spec["algorithm"])
     params = algorithm.Params(**spec["params"])
-    problem = build_problem(spec["problem"], spec["encoding"])
+    problem = cell_problem(spec)
     rng = run_rng(spec["seed"], spec["algorithm"], problem.name)
     # row_kernels: SPSO's exact asynchronous best as one compiled particle loop where the
     # problem has a one-row cost (no discarded rows; bit-identical to the speculative path)
@@ -148,6 +148,21 @@ def _fill_single(spec: dict, directory: Path) -> dict:
         "path": json.dumps(np.asarray(problem.decode(result.best_x)).tolist()),
         "peak_rss_mb": peak_rss_mb(),
     }
+
+
+_PROBLEMS: dict[str, object] = {}  # a worker's problems: repr of (problem, encoding, data)
+
+
+def cell_problem(spec: dict):
+    """The spec's problem, built once per worker for the runs of a cell (the seeds of a cell
+    price the same paths on the same map; a problem keeps no state between evaluations).
+    The key holds the problem's fields, the encoding and the data files' sha256."""
+    key = repr((spec["problem"], spec["encoding"], spec.get("data")))
+    if key not in _PROBLEMS:
+        if len(_PROBLEMS) >= 8:
+            _PROBLEMS.clear()
+        _PROBLEMS[key] = build_problem(spec["problem"], spec["encoding"])
+    return _PROBLEMS[key]
 
 
 def peak_rss_mb() -> float:

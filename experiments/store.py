@@ -35,14 +35,17 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
 from uavbench.experiments.schema import CURVE_COLUMNS
+
+if TYPE_CHECKING:  # pandas is imported by what needs it: a pool worker never does
+    import pandas as pd
 
 # libyaml's emitter where PyYAML has it (a third of the pure-Python one's time): the same
 # safe representer, so the same document
@@ -143,7 +146,7 @@ def write_run(directory: Path, spec: dict, fill: Callable[[Path], dict],
         row = fill(tmp)
         row = {"run_key": run_key(spec), "config_key": config_key(spec), **row,
                **provenance(spec)}
-        (tmp / "config.yaml").write_text(yaml.dump(spec, Dumper=SAFE_DUMPER, sort_keys=True))
+        (tmp / "config.yaml").write_text(config_text(spec))
         (tmp / SUMMARY).write_text(json.dumps(row, indent=1, default=str))
         write_manifest(tmp)
         apply_umask(tmp)
@@ -152,6 +155,31 @@ def write_run(directory: Path, spec: dict, fill: Callable[[Path], dict],
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return row
+
+
+SEED_MARK = -1  # a seed no run has (seeds are >= 0): config_text's placeholder
+_CELL_TEXTS: dict[str, str] = {}  # repr of a spec with the placeholder seed -> its YAML
+
+
+def config_text(spec: dict) -> str:
+    """``config.yaml`` of a run: its spec as YAML, keys sorted.
+
+    The YAML of a cell's specs differs only in the top-level line ``seed: <seed>``: it is
+    dumped once per cell (the key is the spec's ``repr``, which tells every type apart) and
+    the line filled in, the text ``yaml.dump`` gives (0.7 ms a run otherwise)."""
+    seed = spec.get("seed")
+    if type(seed) is not int or seed < 0:
+        return yaml.dump(spec, Dumper=SAFE_DUMPER, sort_keys=True)
+    cell = {**spec, "seed": SEED_MARK}
+    key = repr(cell)
+    if key not in _CELL_TEXTS:
+        if len(_CELL_TEXTS) >= 64:
+            _CELL_TEXTS.clear()
+        _CELL_TEXTS[key] = yaml.dump(cell, Dumper=SAFE_DUMPER, sort_keys=True)
+    text, line = _CELL_TEXTS[key], f"\nseed: {SEED_MARK}\n"
+    if text.count(line) != 1:  # (seed is never the first key: algorithm sorts before it)
+        return yaml.dump(spec, Dumper=SAFE_DUMPER, sort_keys=True)
+    return text.replace(line, f"\nseed: {seed}\n", 1)
 
 
 def _place(tmp: Path, directory: Path, force: bool) -> None:
@@ -285,6 +313,8 @@ def collect(experiment_dir: Path, write: bool = True,
     A directory that does not verify (or a stray file) is reported once, by name, and skipped:
     collecting never fails on one bad run.
     """
+    import pandas as pd
+
     report = report or (lambda line: print(line, file=sys.stderr, flush=True))
     experiment_dir = Path(experiment_dir)
     clean_temporaries(experiment_dir / "runs")
@@ -332,6 +362,8 @@ def _latest(runs: pd.DataFrame) -> tuple[pd.DataFrame, int]:
     Runs of the same config under another key were computed by other code or data (an
     edited optimizer, another DEM): the store keeps them, the tables do not.
     """
+    import pandas as pd
+
     if runs.empty or "config_key" not in runs.columns or "created" not in runs.columns:
         return runs, 0
     keyed = runs["config_key"].notna()
@@ -365,6 +397,8 @@ def _curves_frame(curves: list[tuple[dict, pa.Table]]) -> pd.DataFrame:
     One concatenation, then each identifier repeated over its run's rows: the frame that
     labelling each curve and concatenating the frames gave, at a fraction of the cost.
     """
+    import pandas as pd
+
     frame = pa.concat_tables([curve for _, curve in curves], promote_options="default") \
         .to_pandas()
     lengths = [curve.num_rows for _, curve in curves]
@@ -379,7 +413,19 @@ def write_curve(path: Path, columns: dict[str, np.ndarray]) -> None:
     the columns and types a DataFrame's ``to_parquet`` writes, read back the same
     (``_read_curve``), without building the DataFrame. Written into the run's directory
     before the store moves it into place."""
-    pq.write_table(pa.table(columns), path)
+    names = list(columns)
+    pq.write_table(pa.Table.from_arrays([_arrow(columns[k]) for k in names], names=names), path)
+
+
+def _arrow(values: np.ndarray) -> pa.Array:
+    """A numeric column as an Arrow array over the same bytes. ``pa.array`` would be the same
+    array, but its first call imports pandas (0.3-0.5 s and some 50 MB in each pool worker,
+    which never needs it); booleans and other kinds go through ``pa.array``."""
+    values = np.ascontiguousarray(values)
+    if values.ndim != 1 or values.dtype.kind not in "iuf" or not values.dtype.isnative:
+        return pa.array(values)
+    return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), len(values),
+                                 [None, pa.py_buffer(values)])
 
 
 def atomic_parquet(frame: pd.DataFrame, path: Path) -> None:

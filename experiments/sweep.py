@@ -86,7 +86,8 @@ def plan(cfg: DictConfig, overrides: list[str], algorithms: Sequence[str] | None
     if cfg.get("sensitivity") is not None:  # a sample design: its points are the variants
         sweep["variants"] = sensitivity_variants(cfg, sweep["algorithms"])
     register_configs(sweep["algorithms"])  # nodes for names without a yaml (plugins)
-    register_suite_configs()  # nodes problem/<name> of the generated suite
+    if any(is_instance(str(p)) for p in sweep["problems"]):
+        register_suite_configs()  # nodes problem/<name> of the generated suite
     kept = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in ("algorithm", "problem")]
     rows = [(variant, extra, algorithm)
             for variant, extra in (sweep.get("variants") or {"default": []}).items()

@@ -119,3 +119,86 @@ def test_a_runs_curve_file_reads_back_as_its_curve(tmp_path):
                              ("pandas.parquet", "curve.parquet")],
                             promote_options="default").to_pandas()
     pd.testing.assert_frame_equal(both, pd.concat([result.curve] * 2, ignore_index=True))
+
+
+def _cell_specs(tmp_path: Path, algorithm: str, seeds: list[int]) -> list[dict]:
+    from hydra import compose, initialize_config_dir
+
+    from uavbench.experiments.specs import make_specs
+    from uavbench.paths import configs_dir
+
+    with initialize_config_dir(config_dir=str(configs_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=[
+            f"algorithm={algorithm}", "problem=e1", "budget.iterations=4",
+            "algorithm.params.population_size=30", f"results_dir={tmp_path}"])
+    return make_specs(cfg, seeds)
+
+
+@pytest.mark.parametrize("algorithm", ["pso", "spso"])  # spso: the compiled particle loop
+def test_a_cells_runs_share_one_problem_and_keep_their_numbers(tmp_path, algorithm):
+    """A worker builds a cell's problem once (``specs.cell_problem``): each seed's numbers
+    are those of a run on a problem built for it alone, in any order."""
+    from uavbench.algorithms import get_algorithm
+    from uavbench.experiments.runner import Budget, run
+    from uavbench.experiments.seeding import run_rng
+    from uavbench.experiments.specs import cell_problem, execute
+    from uavbench.problems import build_problem
+
+    specs = _cell_specs(tmp_path, algorithm, [2, 0, 1])
+    assert cell_problem(specs[0]) is cell_problem(specs[2])
+    rows = [execute(spec)[0] for spec in specs]
+    optimizer = get_algorithm(algorithm)
+    for spec, row in zip(specs, rows, strict=True):
+        alone = build_problem(spec["problem"], spec["encoding"])
+        result = run(optimizer, optimizer.Params(**spec["params"]), alone,
+                     Budget(**spec["budget"]), run_rng(spec["seed"], algorithm, alone.name),
+                     spec["max_redraws"], row_kernels=True)
+        assert (row["seed"], row["best_f"], row["evaluations"]) == \
+            (spec["seed"], result.best_f, result.evaluations)
+
+
+def test_config_yaml_is_the_dump_of_the_spec(tmp_path):
+    """``config.yaml`` is dumped once per cell and its seed line filled in: the same text
+    as dumping each spec."""
+    import yaml
+
+    specs = _cell_specs(tmp_path, "fwlpso", [0, 7, 12, 49])
+    for spec in specs + [{**specs[0], "seed": 3, "variant": "other"}]:
+        assert store.config_text(spec) == yaml.dump(spec, Dumper=store.SAFE_DUMPER,
+                                                    sort_keys=True)
+    assert "\nseed: 12\n" in store.config_text(specs[2])
+
+
+def test_a_worker_runs_and_stores_without_importing_pandas(tmp_path):
+    """A pool worker imports the sweep's module and executes specs: pandas (0.3-0.5 s to
+    import) is left to collecting, in the sweep's own process."""
+    code = (
+        "import sys\n"
+        "from hydra import compose, initialize_config_dir\n"
+        "from uavbench.experiments import sweep\n"
+        "from uavbench.experiments.specs import make_specs\n"
+        "from uavbench.paths import configs_dir\n"
+        "with initialize_config_dir(config_dir=str(configs_dir()), version_base='1.3'):\n"
+        "    cfg = compose('config', overrides=['algorithm=pso', 'problem=sphere',\n"
+        "        'budget.iterations=3', 'algorithm.params.population_size=10',\n"
+        f"        'results_dir={tmp_path}'])\n"
+        "spec, error = sweep._safe_execute(make_specs(cfg, [0])[0])\n"
+        "print(error, 'pandas' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["None", "False"]
+    assert len(list((tmp_path / "single" / "runs").glob("pso__sphere__*"))) == 1
+
+
+def test_curve_columns_become_the_arrays_pyarrow_makes():
+    import numpy as np
+    import pyarrow as pa
+
+    values = np.arange(12, dtype=np.int64) * 7 - 30
+    for column in (values, values.astype(np.float64) / 3, values.astype(np.int32),
+                   values.astype(np.float32), values.astype(np.uint16)[::3], values > 0,
+                   np.array([np.inf, -0.0, np.nan, 5e-324])):
+        got, want = store._arrow(column), pa.array(column)
+        assert got.type == want.type and len(got) == len(want) == len(column)
+        np.testing.assert_array_equal(got.to_numpy(zero_copy_only=False), column)

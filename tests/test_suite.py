@@ -230,3 +230,34 @@ def test_load_scenario_knows_instances():
     instance = S.get_instance("g1-rough-sparse-k20-0")
     scenario = load_scenario(instance.name)
     assert scenario.dem == instance.dem and np.array_equal(scenario.threats, instance.threats)
+
+
+def test_names_and_dems_without_layouts_match_the_suite():
+    """The config nodes and the name check come from ``_dems`` (no layout drawn): the same
+    names, in the same order, with the same dem fields as the drawn suite."""
+    assert list(S._dems().items()) == [(i.name, i.dem) for i in S.suite()]
+    assert S.is_instance("g1-rough-dense-k20-2") and not S.is_instance("g1-rough-dense-k99-2")
+    assert not S.is_instance("s1")
+
+
+def test_suite_nodes_are_stored_only_when_a_command_names_an_instance():
+    from uavbench.experiments.hydra_app import names_suite_instances
+
+    assert names_suite_instances(["problem=g1-rough-dense-k10-1", "algorithm=pso"])
+    assert names_suite_instances(["sweep.problems=[e1,g1-smooth-sparse-k10-0]"])
+    assert names_suite_instances(["experiment=suite_smoke"])    # its sweep lists instances
+    assert names_suite_instances(["experiment=table2,suite_smoke"])  # a multirun's choices
+    assert not names_suite_instances(["experiment=table2", "problem=s1"])
+    assert not names_suite_instances(["problem=g1-rough-dense-k99-1"])  # no such instance
+
+
+def test_sweeps_of_instances_still_plan(tmp_path):
+    """Instances named in an experiment's file or in an override of the grid's problems are
+    planned: their config nodes are stored before the cells are composed."""
+    done = _cli("sweep", "experiment=suite_smoke", "dry_run=true", f"results_dir={tmp_path}")
+    assert done.returncode == 0, done.stderr
+    assert "g1-rough-dense-k20-1" in done.stdout
+    done = _cli("sweep", "experiment=table2", "sweep.problems=[g1-smooth-sparse-k10-0]",
+                "sweep.algorithms=[pso]", "dry_run=true", f"results_dir={tmp_path}")
+    assert done.returncode == 0, done.stderr
+    assert "g1-smooth-sparse-k10-0" in done.stdout and "50 seeds" in done.stdout

@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -90,13 +91,8 @@ class Instance:
                 f"{self.seed}")
 
     def config(self) -> dict[str, Any]:
-        """The problem config node: ``suite`` names the instance (small, so that Hydra's
-        per-compose copy of every stored node stays cheap); the rest as in e1.yaml."""
-        return {
-            "kind": "terrain", "name": self.name, "suite": self.name, "dem": self.dem,
-            "cost": "spso", "azimuth": "reference", "encoding": "cartesian",
-            "data_dir": "${oc.select:data_dir,null}",
-        }
+        """The problem config node (``node``)."""
+        return node(self.name, self.dem)
 
     def fields(self) -> dict[str, Any]:
         """The scenario fields the instance fixes (``make_problem(suite=...)`` uses them)."""
@@ -173,8 +169,43 @@ def suite() -> tuple[Instance, ...]:
     return tuple(out)
 
 
+# what a suite name looks like (``g<version>-<terrain>-<density>-k<K>-<seed>``): a name that
+# does not is no instance, and is told apart without building the suite
+NAME_PATTERN = re.compile(r"g\d+-[a-z0-9]+-[a-z]+-k\d+-\d+")
+
+
+def node(name: str, dem: str) -> dict[str, Any]:
+    """The problem config node of an instance: ``suite`` names it (small, so that Hydra's
+    per-compose copy of every stored node stays cheap); the rest as in e1.yaml."""
+    return {
+        "kind": "terrain", "name": name, "suite": name, "dem": dem,
+        "cost": "spso", "azimuth": "reference", "encoding": "cartesian",
+        "data_dir": "${oc.select:data_dir,null}",
+    }
+
+
+@functools.lru_cache(maxsize=1)
+def _dems() -> dict[str, str]:
+    """Every instance's name -> its dem field, in listing order, without drawing a layout
+    (``suite`` draws them all: half a second)."""
+    out = {}
+    for terrain in TERRAINS:
+        for density in DENSITIES:
+            for k in WAYPOINTS:
+                for seed in SEEDS:
+                    dem = REAL_DEMS[terrain][0] if terrain in REAL_DEMS else \
+                        generated_name(terrain, seed)
+                    out[f"g{GENERATOR_VERSION}-{terrain}-{density}-k{k}-{seed}"] = dem
+    return out
+
+
 def suite_names() -> list[str]:
-    return [instance.name for instance in suite()]
+    return list(_dems())
+
+
+def mentions_instance(text: str) -> bool:
+    """Whether ``text`` (a command line, a config file) holds a suite instance's name."""
+    return any(m.group(0) in _dems() for m in NAME_PATTERN.finditer(text))
 
 
 def get_instance(name: str) -> Instance:
@@ -193,7 +224,7 @@ def instance_fields(name: str) -> dict[str, Any]:
 
 
 def is_instance(name: str) -> bool:
-    return name in _by_name()
+    return name in _dems()
 
 
 @functools.lru_cache(maxsize=1)
@@ -210,9 +241,10 @@ def retarget(cell: Any, name: str) -> Any:
     """
     import copy
 
+    if not is_instance(name):
+        get_instance(name)  # refused with the naming scheme
     out = copy.deepcopy(cell)
-    instance = get_instance(name)
-    out.problem.name, out.problem.suite, out.problem.dem = name, name, instance.dem
+    out.problem.name, out.problem.suite, out.problem.dem = name, name, _dems()[name]
     return out
 
 
@@ -237,6 +269,6 @@ def register_configs() -> None:
     from hydra.core.config_store import ConfigStore
 
     store = ConfigStore.instance()
-    for instance in suite():
-        store.store(group="problem", name=instance.name, node=instance.config())
+    for name, dem in _dems().items():
+        store.store(group="problem", name=name, node=node(name, dem))
     _REGISTERED = True
