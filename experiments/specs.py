@@ -28,6 +28,7 @@ from uavbench.experiments.identity import code_fingerprint, problem_modules
 from uavbench.experiments.runner import Budget, check_best, run
 from uavbench.experiments.seeding import run_rng
 from uavbench.problems import ProblemKind, build_problem, get_problem_kind
+from uavbench.problems.base import Problem
 from uavbench.problems.terrain.dem import data_sha256
 
 
@@ -150,10 +151,10 @@ def _fill_single(spec: dict, directory: Path) -> dict:
     }
 
 
-_PROBLEMS: dict[str, object] = {}  # a worker's problems: repr of (problem, encoding, data)
+_PROBLEMS: dict[str, Problem] = {}  # a worker's problems: repr of (problem, encoding, data)
 
 
-def cell_problem(spec: dict):
+def cell_problem(spec: dict) -> Problem:
     """The spec's problem, built once per worker for the runs of a cell (the seeds of a cell
     price the same paths on the same map; a problem keeps no state between evaluations).
     The key holds the problem's fields, the encoding and the data files' sha256."""
