@@ -26,6 +26,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import traceback
 from collections import Counter
 from collections.abc import Sequence
@@ -54,17 +55,22 @@ from uavbench.problems.terrain.suite import is_instance, retarget
 @one_line_errors("uavbench sweep")
 def _main(cfg: DictConfig) -> None:
     overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
+    t0 = time.perf_counter()
     specs = plan(cfg, overrides)
     if cfg.get("dry_run"):
         print(describe(specs))
         return
     n_jobs = check_n_jobs(cfg.n_jobs)
     store.clean_temporaries(Path(cfg.results_dir) / cfg.experiment_name / "runs")
+    t1 = time.perf_counter()
     failures = run_specs(specs, n_jobs=n_jobs, progress=bool(cfg.progress))
     experiment_dir = Path(cfg.results_dir) / cfg.experiment_name
+    t2 = time.perf_counter()
     runs, _ = store.collect(experiment_dir)
-    print(f"{len(runs)} runs in {experiment_dir} (runs.parquet, curves.parquet); peak resident "
-          f"memory of this process {peak_rss_mb():.0f} MB", flush=True)
+    t3 = time.perf_counter()
+    print(f"{len(runs)} runs in {experiment_dir} (runs.parquet, curves.parquet): planned in "
+          f"{t1 - t0:.1f} s, run in {t2 - t1:.1f} s, collected in {t3 - t2:.1f} s; peak "
+          f"resident memory of this process {peak_rss_mb():.0f} MB", flush=True)
     if failures:
         for spec, error in failures:
             print(f"FAILED {spec['algorithm']} {spec['problem']['name']} seed {spec['seed']}:\n"

@@ -202,3 +202,18 @@ def test_curve_columns_become_the_arrays_pyarrow_makes():
         got, want = store._arrow(column), pa.array(column)
         assert got.type == want.type and len(got) == len(want) == len(column)
         np.testing.assert_array_equal(got.to_numpy(zero_copy_only=False), column)
+
+
+def test_a_sweep_states_its_phases_for_the_bench(tmp_path):
+    """The sweep's last line gives its planning, pool and collecting times; the bench's
+    protocol reads them (``bench.protocol.sweep_phases``)."""
+    from uavbench.experiments.bench.protocol import sweep_phases
+
+    done = _cli("uavbench.experiments.sweep", "experiment=smoke", f"results_dir={tmp_path}",
+                "progress=false", "n_jobs=1")
+    out, err = done.communicate(timeout=600)
+    assert done.returncode == 0, err
+    last = out.strip().splitlines()[-1]
+    phases = sweep_phases(last)
+    assert phases is not None and all(t >= 0 for t in phases), last
+    assert "memory of this process" in last and sweep_phases("no phases here") is None

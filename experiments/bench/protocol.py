@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import re
 import subprocess
 import sys
 import tempfile
@@ -405,6 +406,13 @@ def pool() -> None:
 
 
 PROTOCOL_JOBS = 2  # the protocol's workers (configs/config.yaml's default n_jobs)
+PHASES = re.compile(r"planned in ([0-9.]+) s, run in ([0-9.]+) s, collected in ([0-9.]+) s")
+
+
+def sweep_phases(line: str) -> tuple[float, float, float] | None:
+    """The seconds a sweep's last line gives its planning, its pool and its collecting."""
+    found = PHASES.search(line)
+    return None if found is None else (float(found[1]), float(found[2]), float(found[3]))
 
 
 def protocol(data_dir: str | None) -> None:
@@ -419,7 +427,9 @@ def protocol(data_dir: str | None) -> None:
         out = subprocess.run(args, cwd=ROOT, check=True, capture_output=True, text=True).stdout
         wall = time.perf_counter() - t0
         runs = pd.read_parquet(Path(tmp) / "table2" / "runs.parquet")
-    parent = out.strip().splitlines()[-1].rsplit("memory of this process", 1)[-1]
+    last = out.strip().splitlines()[-1]
+    parent = last.rsplit("memory of this process", 1)[-1]
+    phases = sweep_phases(last)
     workers = PROTOCOL_JOBS
     in_runs = runs["wall_time"].sum() / workers
     print(f"   table2 protocol ({len(runs)} runs: 8 algorithms x 4 scenarios x 50 seeds, N = 500,"
@@ -428,6 +438,11 @@ def protocol(data_dir: str | None) -> None:
     print(f"   of which inside the runs (sum of run wall times / {workers} workers): "
           f"{in_runs:.1f} s ({in_runs / wall:.0%}); planning, store, start-up and collecting: "
           f"{wall - in_runs:.1f} s")
+    if phases is not None:
+        planned, pooled, collected = phases
+        print(f"   the sweep's phases: imports and Hydra {wall - sum(phases):.1f} s, planning "
+              f"{planned:.1f} s, the pool {pooled:.1f} s ({pooled - in_runs:.1f} s beyond the "
+              f"runs: the workers' start, storing, the last batch), collecting {collected:.1f} s")
     means = runs.groupby("algorithm")["wall_time"].mean().sort_values()
     print("   mean run wall time: " + ", ".join(f"{key} {1000 * t:.0f} ms"
                                                  for key, t in means.items()))
