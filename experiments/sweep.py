@@ -1,10 +1,11 @@
 """A whole experiment on this machine: ``uavbench sweep experiment=table2``.
 
 The grid (algorithms x problems x variants x seeds) comes from the experiment config's
-``sweep`` section. Every run is one task in one joblib pool (``n_jobs`` workers) with a
-progress bar and an ETA; runs already in the store are skipped, so a stopped sweep resumes
-where it stopped. A failed run is reported at the end and does not stop the others. The
-finished runs are then gathered into ``runs.parquet`` and ``curves.parquet``.
+``sweep`` section. Every run is one task in one pool of ``n_jobs`` workers (forked from this
+process where it can fork, else joblib's) with a progress bar and an ETA; runs already in
+the store are skipped, so a stopped sweep resumes where it stopped. A failed run is
+reported at the end and does not stop the others. The finished runs are then gathered into
+``runs.parquet`` and ``curves.parquet``.
 ``dry_run=true`` lists the planned grid and its size without running anything.
 An experiment with a ``sensitivity:`` section gets its variants from its sample design, one
 per point (``uavbench.experiments.sensitivity.variants``).
@@ -29,8 +30,9 @@ import threading
 import time
 import traceback
 from collections import Counter
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import hydra
@@ -163,7 +165,8 @@ def describe(specs: list[dict]) -> str:
 
 def run_specs(specs: list[dict], n_jobs: int = 1,
               progress: bool = True) -> list[tuple[dict, str]]:
-    """Execute specs (skipping finished ones) in a joblib pool; returns the failures."""
+    """Execute specs (skipping finished ones) in a pool of ``n_jobs`` workers (forked where
+    this process can fork, else joblib's); returns the failures."""
     todo = [s for s in specs if s.get("force")
             or not store.is_done(store.run_dir(Path(s["results_dir"]), s))]
     skipped = len(specs) - len(todo)
@@ -172,14 +175,18 @@ def run_specs(specs: list[dict], n_jobs: int = 1,
     if not todo:
         return []
     os.environ[SWEEP_PID] = str(os.getpid())  # workers end with this process (end_with_parent)
-    tasks = (delayed(_safe_execute)(spec) for spec in todo)
     # runs in batches: joblib's automatic batching starts at one run per round trip, which
     # made a sweep of short runs slower with 2 workers than with 1 (bench: `--pool`)
     batch = pool_batch_size(len(todo), n_jobs)
-    results = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=batch)(tasks) \
-        if n_jobs != 1 else map(lambda s: _safe_execute(s), todo)
+    if n_jobs == 1:
+        results = map(_safe_execute, todo)
+    elif can_fork():
+        results = forked_results(todo, n_jobs, batch)
+    else:
+        results = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=batch)(
+            delayed(_safe_execute)(spec) for spec in todo)
     failures, claimed = [], 0
-    with tqdm(total=len(todo), unit="run", disable=not progress, mininterval=1.0,
+    with Progress(total=len(todo), unit="run", disable=not progress, mininterval=1.0,
               file=sys.stderr) as bar:
         for spec, error in results:
             if error == CLAIMED:
@@ -193,14 +200,85 @@ def run_specs(specs: list[dict], n_jobs: int = 1,
     return failures
 
 
+class Progress(tqdm):
+    """The sweep's progress bar, without tqdm's monitor thread: a bar starts it and it lives
+    on, and a process with a second thread no longer forks its planners or its workers
+    (``can_fork``). The bar is updated after every run; the monitor only refreshes bars
+    that wait longer than ``maxinterval``."""
+
+    monitor_interval = 0
+
+
 CLAIMED = "claimed"
 MAX_BATCH = 8  # runs per round trip to a worker: the tail imbalance stays one batch
 
 
+def pool_workers(n_jobs: int) -> int:
+    """The pool's size: ``n_jobs``, or for ``n_jobs < 0`` every core but ``-1 - n_jobs``
+    (joblib's convention)."""
+    return n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs)
+
+
 def pool_batch_size(runs: int, n_jobs: int) -> int:
     """Runs sent to a worker at once: up to MAX_BATCH, and at least 4 batches per worker."""
-    workers = n_jobs if n_jobs > 0 else max(1, (os.cpu_count() or 1) + 1 + n_jobs)
-    return max(1, min(MAX_BATCH, runs // (4 * workers)))
+    return max(1, min(MAX_BATCH, runs // (4 * pool_workers(n_jobs))))
+
+
+def forked_results(todo: list[dict], n_jobs: int, batch: int) -> Iterator[tuple[dict, str | None]]:
+    """``_safe_execute`` of every spec, in the order they finish, by workers forked from this
+    process, ``batch`` specs a task.
+
+    A forked worker starts with this process's imports, its loaded DEMs and its built
+    problems: no interpreter to start and no modules to import again, about 1 s of each
+    worker's start that joblib's fresh processes pay (bench ``--protocol``). If the sweep
+    stops (an error, Ctrl-C, the consumer leaving), the workers are ended with it; runs
+    already stored stay, and the same command resumes after them.
+    """
+    chunks = [todo[i:i + batch] for i in range(0, len(todo), batch)]
+    pool = ProcessPoolExecutor(min(pool_workers(n_jobs), len(chunks)),
+                               mp_context=multiprocessing.get_context("fork"))
+    try:  # the workers are forked now, at the first submit, before any other thread starts
+        futures = [pool.submit(_execute_batch, chunk) for chunk in chunks]
+    except BaseException:
+        _end_workers(pool)
+        raise
+    return _as_finished(pool, futures, len(todo))
+
+
+def _as_finished(pool: ProcessPoolExecutor, futures: list[Future],
+                 runs: int) -> Iterator[tuple[dict, str | None]]:
+    finished = 0
+    try:
+        for future in as_completed(futures):
+            try:
+                results = future.result()
+            except BrokenProcessPool:
+                raise RuntimeError(
+                    f"a sweep worker died (killed by the system, out of memory?) after "
+                    f"{finished} of {runs} runs: the finished runs are stored; run the same "
+                    f"command again to resume") from None
+            finished += len(results)
+            yield from results
+    except BaseException:
+        _end_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _execute_batch(specs: list[dict]) -> list[tuple[dict, str | None]]:
+    return [_safe_execute(spec) for spec in specs]
+
+
+def _end_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate a pool's workers now (its queued batches are not run)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # before shutdown
+    pool.shutdown(wait=False, cancel_futures=True)                        # forgets them
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=5)
 
 
 def _safe_execute(spec: dict) -> tuple[dict, str | None]:
