@@ -23,6 +23,7 @@ REPLACED = ("sweep.seeds", "sweep.variants", "sweep.algorithms", "sweep.problems
 INPUT_ERRORS = (ValueError, KeyError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
                 PermissionError, TypeError)
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command Ctrl-C ended
 
 
 def rewrite(argv: Sequence[str]) -> list[str]:
@@ -61,12 +62,14 @@ def one_line_errors(prog: str) -> Callable[[Callable], Callable]:
     return decorate
 
 
-def launch(hydra_main: Callable[[], None], argv: Sequence[str] | None, prog: str) -> None:
+def launch(hydra_main: Callable[[], None], argv: Sequence[str] | None, prog: str,
+           interrupted: str = "") -> None:
     """Run a ``@hydra.main`` function on ``argv`` (default: this process's arguments).
 
     Hydra's own error report (a stack, or "Error executing job" and a hint) is replaced by
     one line on stderr: exit status 2 for bad input (an unknown config option, a bad
     override, a refused field), 1 for anything else. ``HYDRA_FULL_ERROR=1`` keeps the stack.
+    Ctrl-C ends it with one line, ``interrupted`` appended, and the shell's status 130.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = _DEBUG or os.environ.get("HYDRA_FULL_ERROR") == "1"
@@ -78,6 +81,12 @@ def launch(hydra_main: Callable[[], None], argv: Sequence[str] | None, prog: str
         if names_suite_instances(argv):
             register_suite_configs()
         hydra_main()
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{prog}: interrupted{'; ' + interrupted if interrupted else ''}", file=sys.stderr,
+              flush=True)
+        sys.exit(EXIT_INTERRUPTED)
     except Exception as error:
         if debug:
             raise

@@ -332,7 +332,8 @@ def end_with_parent() -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    launch(_main, argv, "uavbench sweep")
+    launch(_main, argv, "uavbench sweep",
+           interrupted="the finished runs are stored, and the same command resumes after them")
 
 
 if __name__ == "__main__":

@@ -461,6 +461,36 @@ def test_killing_the_sweep_ends_its_workers(tmp_path):
     assert alive == []
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a process group's Ctrl-C")
+def test_ctrl_c_ends_the_sweep_and_its_workers_with_one_line_and_the_sweep_resumes(tmp_path):
+    args = [sys.executable, "-m", "uavbench", "sweep", "sweep.algorithms=[pso,fwlpso]",
+            "sweep.problems=[sphere]", "sweep.seeds={start: 0, stop: 2000}",
+            "budget.iterations=300", "n_jobs=2", "progress=false", f"results_dir={tmp_path}"]
+    sweep = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True,  # its own group, as a shell's
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    runs = tmp_path / "single" / "runs"
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(runs.glob("*/summary.json"))) < 4:
+        time.sleep(0.1)
+    workers = _children(sweep.pid)
+    assert workers, "the sweep must have started its workers"
+    os.killpg(sweep.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole group
+    started = time.time()
+    _, err = sweep.communicate(timeout=60)
+    assert time.time() - started < 15  # not the rest of the 4,000 runs
+    assert sweep.returncode == 130 and "Traceback" not in err, err
+    assert err.strip().splitlines() == ["uavbench sweep: interrupted; the finished runs are "
+                                        "stored, and the same command resumes after them"]
+    time.sleep(0.5)
+    assert [p for p in workers if Path(f"/proc/{p}").exists()
+            and "Z" not in Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]] == []
+    finished = sum(store.is_done(path) for path in runs.iterdir())
+    assert finished >= 4
+    plan = _cli(*args[3:], "dry_run=true", cwd=ROOT)
+    assert f"4000 runs in 2 cells ({finished} already done)" in plan.stdout, plan.stdout
+
+
 def test_runs_of_older_code_are_kept_on_disk_but_superseded_in_the_tables(tmp_path):
     (spec,) = _specs(tmp_path)
     execute(spec)
