@@ -36,7 +36,6 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import hydra
-from hydra import compose
 from hydra.core.hydra_config import HydraConfig
 from joblib import Parallel, delayed
 from omegaconf import DictConfig
@@ -44,7 +43,7 @@ from tqdm import tqdm
 
 from uavbench.algorithms.plugins import register_configs
 from uavbench.checks import check_n_jobs
-from uavbench.experiments import store
+from uavbench.experiments import cells, store
 from uavbench.experiments.grid import check_grid, effective_sweep, expand_seeds
 from uavbench.experiments.hydra_app import launch, one_line_errors, register_suite_configs
 from uavbench.experiments.sensitivity import variants as sensitivity_variants
@@ -96,6 +95,7 @@ def plan(cfg: DictConfig, overrides: list[str], algorithms: Sequence[str] | None
     register_configs(sweep["algorithms"])  # nodes for names without a yaml (plugins)
     if any(is_instance(str(p)) for p in sweep["problems"]):
         register_suite_configs()  # nodes problem/<name> of the generated suite
+    cells.clear()  # group choices composed afresh (nodes may have been stored since)
     kept = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") not in ("algorithm", "problem")]
     rows = [(variant, extra, algorithm)
             for variant, extra in (sweep.get("variants") or {"default": []}).items()
@@ -118,7 +118,8 @@ def can_fork() -> bool:
 
 
 def _plan_row(index: int) -> list[dict]:
-    """The specs of one (variant, algorithm) row of the grid: one Hydra compose per problem."""
+    """The specs of one (variant, algorithm) row of the grid: a composed config per problem
+    (``cells.compose_cell``: the variants of a row share their group choices' compose)."""
     kept, variant, extra, algorithm, sweep, seeds = _ROWS[index]
     per_algorithm = sweep.get("algorithm_overrides") or {}
     specs, suite_cell = [], None  # one composed suite instance serves the others (retarget)
@@ -126,7 +127,7 @@ def _plan_row(index: int) -> list[dict]:
         if suite_cell is not None and is_instance(problem):
             cell = retarget(suite_cell, problem)
         else:
-            cell = compose("config", overrides=[
+            cell = cells.compose_cell([
                 *kept, f"algorithm={algorithm}", f"problem={problem}", f"variant='{variant}'",
                 *per_algorithm.get(algorithm, []), *extra])
             suite_cell = cell if is_instance(problem) else suite_cell
@@ -136,7 +137,7 @@ def _plan_row(index: int) -> list[dict]:
 
 def _plan_rows(count: int, n_jobs: object) -> list[list[dict]]:
     """Every row's specs, in order: composed by ``n_jobs`` forked processes where this process
-    can fork (Hydra's compose is about 90 ms a cell), else here. A row that fails in a forked
+    can fork (Hydra's compose takes 0.1-0.17 s), else here. A row that fails in a forked
     planner is planned again here, so its error is raised as the serial planner raises it."""
     try:
         jobs = check_n_jobs(n_jobs)

@@ -46,13 +46,9 @@ def test_algorithm_config_states_the_code_defaults(key):
     assert config["params"] == listed
 
 
-# the sample designs plan hundreds of cells (36 and 13 s on the 2-core AMD VM): slow tier
-SLOW_PLANS = ("sensitivity_morris", "sensitivity_sobol")
-
-
-@pytest.mark.parametrize("experiment", [
-    pytest.param(name, marks=pytest.mark.slow) if name in SLOW_PLANS else name
-    for name in EXPERIMENTS])
+# the sample designs plan hundreds of cells: 3.4 and 2.1 s on the 2-core AMD VM, their
+# variants sharing one compose per (algorithm, problem) (experiments.cells; 36 and 13 s before)
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_composes_and_plans(experiment):
     cfg = _compose([f"experiment={experiment}"], hydra=True)
     sweep = OmegaConf.to_container(cfg.sweep, resolve=True)
