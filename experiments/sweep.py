@@ -148,9 +148,32 @@ def _plan_rows(count: int, n_jobs: object) -> list[list[dict]]:
         return [_plan_row(i) for i in range(count)]
     try:
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
-            return list(pool.map(_plan_row, range(count)))
+            planned: dict[int, list[dict]] = {}
+            tasks = planner_tasks([row[3] for row in _ROWS[:count]], workers)
+            for indices, rows in zip(tasks, pool.map(_plan_task, tasks), strict=True):
+                planned.update(zip(indices, rows, strict=True))
+            return [planned[i] for i in range(count)]
     except Exception:  # noqa: BLE001 - the serial planner raises the real error, unchanged
         return [_plan_row(i) for i in range(count)]
+
+
+def planner_tasks(algorithms: list[str], workers: int) -> list[list[int]]:
+    """The rows (their indices) each forked planner takes at a time: an algorithm's rows
+    together, so that its variants share their cells' compose (``cells.compose_cell``); the
+    largest split in two while there are fewer tasks than ``workers``."""
+    tasks: dict[str, list[int]] = {}
+    for index, algorithm in enumerate(algorithms):
+        tasks.setdefault(algorithm, []).append(index)
+    found = list(tasks.values())
+    while len(found) < workers and max(len(t) for t in found) > 1:
+        largest = max(found, key=len)
+        found.remove(largest)
+        found += [largest[:len(largest) // 2], largest[len(largest) // 2:]]
+    return sorted(found)
+
+
+def _plan_task(indices: list[int]) -> list[list[dict]]:
+    return [_plan_row(i) for i in indices]
 
 
 def describe(specs: list[dict]) -> str:

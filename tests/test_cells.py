@@ -13,7 +13,7 @@ from omegaconf import OmegaConf
 
 from uavbench.experiments import cells
 from uavbench.experiments.hydra_app import rewrite
-from uavbench.experiments.sweep import plan
+from uavbench.experiments.sweep import plan, planner_tasks
 from uavbench.paths import configs_dir
 
 CONFIGS = configs_dir()
@@ -109,3 +109,11 @@ def test_every_experiment_plans_the_specs_of_hydra_composing_every_cell(experime
     assert len(ours) > 0
     assert json.dumps(ours, sort_keys=True, default=str) == \
         json.dumps(theirs, sort_keys=True, default=str)
+
+
+def test_forked_planners_take_an_algorithms_rows_together_and_every_planner_works():
+    assert planner_tasks(["pso", "de", "pso", "de"], 2) == [[0, 2], [1, 3]]
+    assert planner_tasks(["fwlpso"] * 5, 2) == [[0, 1], [2, 3, 4]]  # a design's one algorithm
+    assert planner_tasks(["pso", "de", "ga"], 2) == [[0], [1], [2]]
+    tasks = planner_tasks(["a", "b", "a", "c", "a", "a"], 4)
+    assert sorted(i for task in tasks for i in task) == list(range(6)) and len(tasks) == 4
