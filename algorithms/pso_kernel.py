@@ -48,15 +48,51 @@ def _move(xi, vi, xpi, r1, r2, gi, w, c1, c2, vmax, lo, hi, mirror):
 
 
 @njit(cache=True)
-def _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, b, lo, hi,
-                Xb, Vb):
-    """Particles b + lo .. b + hi - 1 moved with ``attractor`` into rows lo..hi-1 of Xb, Vb."""
-    for j in range(lo, hi):
-        i = b + j
-        for d in range(X.shape[1]):
-            Vb[j, d], Xb[j, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
-                                       attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
-                                       mirror)
+def tiles(attractor, vmax, lower, upper, rows):
+    """attractor, vmax, lower and upper, each repeated ``rows`` times: the rows of a (4,
+    rows * D) array, each coordinate's values in a flat pass over ``rows`` particles."""
+    dim = attractor.shape[0]
+    out = np.empty((4, rows * dim))
+    for r in range(rows):
+        for d in range(dim):
+            k = r * dim + d
+            out[0, k], out[1, k], out[2, k], out[3, k] = attractor[d], vmax[d], lower[d], \
+                upper[d]
+    return out
+
+
+@njit(cache=True)
+def _move_flat(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, first, rows, Xo, Vo, first_out):
+    """Particles first..first + rows - 1 moved (``_move``, eqs. 15-18) into rows first_out..
+    of other arrays Xo, Vo, as one flat pass over their rows x D coordinates with ``tiled``
+    = ``tiles(attractor, vmax, lower, upper, >= rows)``. The compiler vectorises the flat
+    pass; a loop over rows, then coordinates, it ran one coordinate at a time (500 x 30
+    moves on the 2-core AMD VM: 2.2 against 3.3 ns a coordinate, medians). Every array
+    C-contiguous; Xo, Vo apart from the others (in place: ``_move_flat_in_place``)."""
+    dim = X.shape[1]
+    s, e, o = first * dim, (first + rows) * dim, first_out * dim
+    x, v, xp = X.reshape(-1)[s:e], V.reshape(-1)[s:e], Xp.reshape(-1)[s:e]
+    r1, r2 = R1.reshape(-1)[s:e], R2.reshape(-1)[s:e]
+    xo, vo = Xo.reshape(-1)[o:o + e - s], Vo.reshape(-1)[o:o + e - s]
+    attractor, vmax, lower, upper = tiled[0], tiled[1], tiled[2], tiled[3]
+    for j in range(e - s):
+        vo[j], xo[j] = _move(x[j], v[j], xp[j], r1[j], r2[j], attractor[j], w, c1, c2,
+                             vmax[j], lower[j], upper[j], mirror)
+
+
+@njit(cache=True)
+def _move_flat_in_place(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, first, rows):
+    """``_move_flat`` into X, V themselves. Each coordinate is read and written through the
+    same view: two views of the same memory would fail the vectorised loop's overlap test
+    and leave it to the scalar one."""
+    dim = X.shape[1]
+    s, e = first * dim, (first + rows) * dim
+    x, v, xp = X.reshape(-1)[s:e], V.reshape(-1)[s:e], Xp.reshape(-1)[s:e]
+    r1, r2 = R1.reshape(-1)[s:e], R2.reshape(-1)[s:e]
+    attractor, vmax, lower, upper = tiled[0], tiled[1], tiled[2], tiled[3]
+    for j in range(e - s):
+        v[j], x[j] = _move(x[j], v[j], xp[j], r1[j], r2[j], attractor[j], w, c1, c2,
+                           vmax[j], lower[j], upper[j], mirror)
 
 
 @njit(cache=True)
@@ -81,11 +117,11 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     improved = -1
+    tiled = tiles(attractor, vmax, lower, upper, BLOCK)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
         # the block's moves, eqs. (15)-(18), with the best so far; their paths
-        _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, b, 0,
-                    m, Xb, Vb)
+        _move_flat(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, b, m, Xb, Vb, 0)
         decode_rows(Xb[:m], x[:m], y[:m], z[:m], spherical, start, end, ncols, nrows, zlo, zhi,
                     azimuth_from_y)
         r = 0
@@ -109,9 +145,10 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
                     attractor[:] = Xp[i, :]
                     improved = i
             r = last + 1
+            if stop < m:  # row ``stop`` is the new best: the moves from here on go to it
+                tiled = tiles(attractor, vmax, lower, upper, BLOCK)
             if stop < m and r < m:  # the rest of the block moves again with the new best
-                _move_block(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper,
-                            mirror, b, r, m, Xb, Vb)
+                _move_flat(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, b + r, m - r, Xb, Vb, r)
                 decode_rows(Xb[r:m], x[r:m], y[r:m], z[r:m], spherical, start, end, ncols,
                             nrows, zlo, zhi, azimuth_from_y)
     return best_f, improved
@@ -135,14 +172,11 @@ def sync_terrain_step(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, u
     x, y, z, out, work = block_scratch(dim)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
+    tiled = tiles(attractor, vmax, lower, upper, BLOCK)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
-        # the block's moves, eqs. (15)-(18)
-        for i in range(b, b + m):
-            for d in range(dim):
-                V[i, d], X[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
-                                         attractor[d], w, c1, c2, vmax[d], lower[d], upper[d],
-                                         mirror)
+        # the block's moves, eqs. (15)-(18), in place
+        _move_flat_in_place(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, b, m)
         if not rows_finite(X, b, b + m):  # the problem refuses non-finite candidates
             return False
         # their costs
@@ -248,11 +282,9 @@ def move_kernel(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirr
     """``pso.move_reference`` (eqs. 15-18) for a block of particles: new (V, X) arrays."""
     n, dim = X.shape
     Vn, Xn = np.empty((n, dim)), np.empty((n, dim))
-    for i in range(n):
-        for d in range(dim):
-            Vn[i, d], Xn[i, d] = _move(X[i, d], V[i, d], Xp[i, d], R1[i, d], R2[i, d],
-                                       attractor[d], w, c1, c2, vmax[d], lower[d],
-                                       upper[d], mirror)
+    tiled = tiles(attractor, vmax, lower, upper, min(n, BLOCK))
+    for b in range(0, n, BLOCK):
+        _move_flat(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, b, min(BLOCK, n - b), Xn, Vn, b)
     return Vn, Xn
 
 

@@ -52,6 +52,22 @@ def test_compiled_loop_equals_the_speculative_update(cost, encoding, algorithm, 
     assert compiled.evaluations_discarded == 0
 
 
+@pytest.mark.parametrize(("size", "iterations", "seed"), [(128, 30, 1), (256, 40, 2),
+                                                         (500, 40, 0), (500, 40, 1)])
+def test_compiled_loop_equals_the_speculative_update_over_many_blocks(size, iterations, seed):
+    # swarms of 4-16 blocks of 32: global bests found at every place in a block, its last
+    # row included (the next block moves with that best; the first three runs here catch a
+    # loop that kept the best of the block's start for the next block)
+    problem = _problem("e1", "spso", "spherical")
+    params = SPSO.Params(population_size=size)
+    speculative, compiled = (run(SPSO, params, problem, Budget(iterations=iterations),
+                                 run_rng(seed, "spso", problem.name), max_redraws=1000,
+                                 row_kernels=row_kernels) for row_kernels in (False, True))
+    assert compiled.best_f == speculative.best_f
+    assert np.array_equal(compiled.best_x, speculative.best_x)
+    assert compiled.curve.equals(speculative.curve)
+
+
 def test_speculation_did_discard_there():
     # the comparison above is not vacuous: the speculative path discards on this problem
     problem = _problem("e1", "spso", "spherical")
