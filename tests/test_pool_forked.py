@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 import time
 
 import pytest
@@ -25,9 +26,13 @@ def _specs(results: str) -> list[dict]:
 
 def test_the_forked_pool_stores_what_the_serial_loop_stores(tmp_path):
     serial, forked = tmp_path / "serial", tmp_path / "forked"
+    threads = threading.active_count()
     assert sweep.run_specs(_specs(str(serial)), n_jobs=1, progress=False) == []
-    assert sweep.run_specs(_specs(str(forked)), n_jobs=2, progress=False) == []
-    assert sweep.can_fork()  # no thread left behind (a bar's monitor): this sweep forked
+    assert threading.active_count() == threads  # the bar left no thread (tqdm's monitor)
+    # the forked pool itself (run_specs takes it where no other thread runs: in a test
+    # session, joblib's reusable executor may have left its threads)
+    done = list(sweep.forked_results(_specs(str(forked)), 2, 3))
+    assert len(done) == 12 and all(error is None for _, error in done)
     (one, one_curves), (two, two_curves) = (store.collect(d / "single", write=False)
                                             for d in (serial, forked))
     assert len(one) == 12
@@ -59,11 +64,11 @@ def _dies_at_five(spec: dict) -> tuple[dict, bool]:
 
 def test_a_dying_worker_stops_the_sweep_with_one_line(monkeypatch):
     monkeypatch.setattr(sweep, "execute", _dies_at_five)
+    others = set(_children(set()))
     with pytest.raises(RuntimeError, match=r"a sweep worker died .* of 20 runs: the finished "
                                            r"runs are stored; run the same command again"):
-        sweep.run_specs([{"x": i, "results_dir": "unused", "force": True} for i in range(20)],
-                        n_jobs=2, progress=False)
-    assert _live_children() == []
+        list(sweep.forked_results([{"x": i} for i in range(20)], 2, 2))
+    assert _live_children(others) == []
 
 
 def _slow(spec: dict) -> tuple[dict, bool]:
@@ -73,17 +78,24 @@ def _slow(spec: dict) -> tuple[dict, bool]:
 
 def test_leaving_early_ends_the_workers(monkeypatch):
     monkeypatch.setattr(sweep, "execute", _slow)
+    others = set(_children(set()))
     results = sweep.forked_results([{"x": i} for i in range(200)], 2, 1)
     next(results)
-    assert multiprocessing.active_children() != []  # the pool runs the other batches
+    assert len(_children(others)) == 2  # the pool runs the other batches
     started = time.perf_counter()
     results.close()  # the consumer leaves (an error or Ctrl-C in the sweep's loop)
-    assert _live_children() == []
+    assert _live_children(others) == []
     assert time.perf_counter() - started < 5  # not the 40 s the 200 queued runs would take
 
 
-def _live_children() -> list[int]:
+def _live_children(others: set[int]) -> list[int]:
+    """This process's children still alive after up to 10 s, other than ``others`` (a test
+    session's other pools: joblib's reusable workers)."""
     deadline = time.time() + 10
-    while time.time() < deadline and multiprocessing.active_children():
+    while time.time() < deadline and _children(others):
         time.sleep(0.05)
-    return [p.pid for p in multiprocessing.active_children()]
+    return _children(others)
+
+
+def _children(others: set[int]) -> list[int]:
+    return [p.pid for p in multiprocessing.active_children() if p.pid not in others]
