@@ -14,7 +14,8 @@ cell from its base about 7 ms (the split 2.5, the copy 4, the overrides 0.4).
 The overrides are split as Hydra splits them (``Overrides.config_overrides``, on the
 repository Hydra composes from). Anything else is composed by Hydra whole: a ``hydra.``
 key (it may move the search path), a package or sweep override, or a value override that
-fails, so that Hydra raises its own error.
+fails, so that Hydra raises its own error. The Hydra internals named here are 1.3's (the
+pinned range); if they moved, every cell would be composed whole, as before.
 """
 
 from __future__ import annotations
@@ -56,9 +57,9 @@ def compose_cell(overrides: list[str]) -> DictConfig:
 
 def _split(overrides: list[str]) -> tuple[tuple[str, ...], list] | None:
     """(group overrides, value overrides) as Hydra splits ``overrides``, else None."""
-    from hydra._internal.defaults_list import Overrides
-
     try:
+        from hydra._internal.defaults_list import Overrides
+
         parser, repository = _hydra_repository()
         parsed = parser.parse_overrides(overrides=overrides)
         if any(o.is_sweep_override() or o.is_hydra_override() or o.package is not None

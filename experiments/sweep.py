@@ -2,7 +2,7 @@
 
 The grid (algorithms x problems x variants x seeds) comes from the experiment config's
 ``sweep`` section. Every run is one task in one pool of ``n_jobs`` workers (forked from this
-process where it can fork, else joblib's) with a progress bar and an ETA; runs already in
+process on Linux where it can fork, else joblib's) with a progress bar and an ETA; runs already in
 the store are skipped, so a stopped sweep resumes where it stopped. A failed run is
 reported at the end and does not stop the others. The finished runs are then gathered into
 ``runs.parquet`` and ``curves.parquet``.
@@ -189,8 +189,8 @@ def describe(specs: list[dict]) -> str:
 
 def run_specs(specs: list[dict], n_jobs: int = 1,
               progress: bool = True) -> list[tuple[dict, str]]:
-    """Execute specs (skipping finished ones) in a pool of ``n_jobs`` workers (forked where
-    this process can fork, else joblib's); returns the failures."""
+    """Execute specs (skipping finished ones) in a pool of ``n_jobs`` workers (forked on
+    Linux where this process can fork, else joblib's); returns the failures."""
     todo = [s for s in specs if s.get("force")
             or not store.is_done(store.run_dir(Path(s["results_dir"]), s))]
     skipped = len(specs) - len(todo)
@@ -204,8 +204,8 @@ def run_specs(specs: list[dict], n_jobs: int = 1,
     batch = pool_batch_size(len(todo), n_jobs)
     if n_jobs == 1:
         results = map(_safe_execute, todo)
-    elif can_fork():
-        results = forked_results(todo, n_jobs, batch)
+    elif sys.platform.startswith("linux") and can_fork():  # macOS forks unsafely (its own
+        results = forked_results(todo, n_jobs, batch)       # default is spawn)
     else:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=batch)(
             delayed(_safe_execute)(spec) for spec in todo)

@@ -117,3 +117,14 @@ def test_forked_planners_take_an_algorithms_rows_together_and_every_planner_work
     assert planner_tasks(["pso", "de", "ga"], 2) == [[0], [1], [2]]
     tasks = planner_tasks(["a", "b", "a", "c", "a", "a"], 4)
     assert sorted(i for task in tasks for i in task) == list(range(6)) and len(tasks) == 4
+
+
+def test_without_hydras_internals_every_cell_is_composed_whole(monkeypatch):
+    def moved():
+        raise AttributeError("a Hydra release without _parse_overrides_and_create_caching_repo")
+
+    monkeypatch.setattr(cells, "_hydra_repository", moved)
+    calls = _counted(monkeypatch)
+    ours = cells.compose_cell(CELLS[0])
+    assert calls == [CELLS[0]]  # Hydra's compose, whole, as before
+    _same(ours, compose("config", overrides=CELLS[0]))
