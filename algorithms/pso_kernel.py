@@ -66,9 +66,10 @@ def _move_flat(X, V, Xp, R1, R2, tiled, w, c1, c2, mirror, first, rows, Xo, Vo, 
     """Particles first..first + rows - 1 moved (``_move``, eqs. 15-18) into rows first_out..
     of other arrays Xo, Vo, as one flat pass over their rows x D coordinates with ``tiled``
     = ``tiles(attractor, vmax, lower, upper, >= rows)``. The compiler vectorises the flat
-    pass; a loop over rows, then coordinates, it ran one coordinate at a time (500 x 30
-    moves on the 2-core AMD VM: 2.2 against 3.3 ns a coordinate, medians). Every array
-    C-contiguous; Xo, Vo apart from the others (in place: ``_move_flat_in_place``)."""
+    pass behind one overlap test of its arrays; the loop over rows, then coordinates, tested
+    them again for every row (500 x 30 moves on the 2-core AMD VM: 2.2 against 3.3 ns a
+    coordinate, medians). Every array C-contiguous; Xo, Vo apart from the others (in place:
+    ``_move_flat_in_place``)."""
     dim = X.shape[1]
     s, e, o = first * dim, (first + rows) * dim, first_out * dim
     x, v, xp = X.reshape(-1)[s:e], V.reshape(-1)[s:e], Xp.reshape(-1)[s:e]

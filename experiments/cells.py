@@ -28,13 +28,13 @@ from omegaconf import DictConfig
 
 CONFIG = "config"  # the primary config (configs/config.yaml)
 _BASES: dict[tuple[str, ...], DictConfig] = {}  # group overrides -> their composed config
-_REPOSITORY: list = []  # the config repository Hydra composes from, and an override parser
+_HYDRA: list[tuple] = []  # (override parser, the config repository Hydra composes from)
 
 
 def clear() -> None:
     """Forget the composed bases (a plan starts afresh: configs may have been stored since)."""
     _BASES.clear()
-    _REPOSITORY.clear()
+    _HYDRA.clear()
 
 
 def compose_cell(overrides: list[str]) -> DictConfig:
@@ -77,11 +77,11 @@ def _hydra_repository() -> tuple:
     depends on the overrides only through ``hydra.searchpath`` (composed whole here)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    if not _REPOSITORY:
+    if not _HYDRA:
         loader = GlobalHydra.instance().config_loader()
         _, repository = loader._parse_overrides_and_create_caching_repo(CONFIG, [])
-        _REPOSITORY.extend([OverridesParser.create(), repository])
-    return _REPOSITORY[0], _REPOSITORY[1]
+        _HYDRA.append((OverridesParser.create(), repository))
+    return _HYDRA[0]
 
 
 def _apply_values(values: list, cell: DictConfig) -> None:

@@ -1,11 +1,11 @@
 """A whole experiment on this machine: ``uavbench sweep experiment=table2``.
 
 The grid (algorithms x problems x variants x seeds) comes from the experiment config's
-``sweep`` section. Every run is one task in one pool of ``n_jobs`` workers (forked from this
-process on Linux where it can fork, else joblib's) with a progress bar and an ETA; runs already in
-the store are skipped, so a stopped sweep resumes where it stopped. A failed run is
-reported at the end and does not stop the others. The finished runs are then gathered into
-``runs.parquet`` and ``curves.parquet``.
+``sweep`` section. Every run is one task in one pool of ``n_jobs`` workers (forked from
+this process on Linux where it can fork, else joblib's) with a progress bar and an ETA;
+runs already in the store are skipped, so a stopped sweep resumes where it stopped. A
+failed run is reported at the end and does not stop the others. The finished runs are then
+gathered into ``runs.parquet`` and ``curves.parquet``.
 ``dry_run=true`` lists the planned grid and its size without running anything.
 An experiment with a ``sensitivity:`` section gets its variants from its sample design, one
 per point (``uavbench.experiments.sensitivity.variants``).
@@ -204,8 +204,9 @@ def run_specs(specs: list[dict], n_jobs: int = 1,
     batch = pool_batch_size(len(todo), n_jobs)
     if n_jobs == 1:
         results = map(_safe_execute, todo)
-    elif sys.platform.startswith("linux") and can_fork():  # macOS forks unsafely (its own
-        results = forked_results(todo, n_jobs, batch)       # default is spawn)
+    # forked on Linux only: macOS forks unsafely (its system frameworks; its default is spawn)
+    elif sys.platform.startswith("linux") and can_fork():
+        results = forked_results(todo, n_jobs, batch)
     else:
         results = Parallel(n_jobs=n_jobs, return_as="generator_unordered", batch_size=batch)(
             delayed(_safe_execute)(spec) for spec in todo)

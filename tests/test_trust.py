@@ -456,9 +456,13 @@ def test_killing_the_sweep_ends_its_workers(tmp_path):
     deadline = time.time() + 15
     while time.time() < deadline and any(Path(f"/proc/{p}").exists() for p in workers):
         time.sleep(0.2)
-    alive = [p for p in workers if Path(f"/proc/{p}").exists()
-             and "Z" not in Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]]
-    assert alive == []
+    assert _alive(workers) == []
+
+
+def _alive(pids: list[int]) -> list[int]:
+    """The processes among ``pids`` that still run (a zombie has ended)."""
+    return [p for p in pids if Path(f"/proc/{p}").exists()
+            and "Z" not in Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]]
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a process group's Ctrl-C")
@@ -483,8 +487,7 @@ def test_ctrl_c_ends_the_sweep_and_its_workers_with_one_line_and_the_sweep_resum
     assert err.strip().splitlines() == ["uavbench sweep: interrupted; the finished runs are "
                                         "stored, and the same command resumes after them"]
     time.sleep(0.5)
-    assert [p for p in workers if Path(f"/proc/{p}").exists()
-            and "Z" not in Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]] == []
+    assert _alive(workers) == []
     finished = sum(store.is_done(path) for path in runs.iterdir())
     assert finished >= 4
     plan = _cli(*args[3:], "dry_run=true", cwd=ROOT)
