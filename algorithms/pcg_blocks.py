@@ -22,10 +22,15 @@ written here in LLVM IR (``llvmlite.ir``), compiled by its own MCJIT engine with
 vectors, and registered as the symbol ``uavbench_pcg_blocks``; numba's code calls it by
 that name (``types.ExternalFunction``), so numba's cache keeps working: the symbol is
 resolved when a cached kernel is loaded, and this module registers it on import, before
-any kernel that fills. ``kind()`` tells the compiled code at run time which loop to take:
-1 for this one, 0 for numba's own. Where the CPU lacks AVX-512 IFMA, or with
-``UAVBENCH_FILL=numba`` in the environment, the symbol is a function that does nothing and
-``kind()`` returns 0.
+any kernel that fills. ``kind()`` tells the compiled code at run time which loop to take
+(``choice``): ``IFMA`` (1) for this one; ``PAIRS`` (2) for ``uniform._fill_pairs``, two
+scalar chains in LLVM's native 128-bit products, on AMD Zen 2 (LLVM's ``znver2``): 30,000
+doubles took 1.50-1.52 against 1.90-1.91 ns each through the vector lanes on the 2-core AMD
+EPYC VM (Zen 1, ``znver1``, whose 256-bit vector operations split in two, is taken with
+it, unmeasured); ``LANES_KIND`` (0) for numba's vector loop elsewhere. ``UAVBENCH_FILL`` in the
+environment overrides the CPU's choice: ``numba`` or ``lanes`` for numba's vector loop,
+``pairs`` for the two chains (any other value: the CPU's choice). Every loop gives the
+same doubles and states; where IFMA is not taken the symbol ``blocks`` does nothing.
 """
 
 from __future__ import annotations
@@ -39,6 +44,8 @@ from numba import types
 LANES = 32            # chains of the long fill (uniform._fill_lanes): 4 vectors of 8 lanes
 WIDTH = 8             # uint64 lanes in a 512-bit vector
 NAME, KIND = "uavbench_pcg_blocks", "uavbench_pcg_kind"
+LANES_KIND, IFMA, PAIRS = 0, 1, 2  # kind(): numba's vector lanes, this loop, two chains
+PAIR_CPUS = ("znver1", "znver2")   # LLVM's names of the CPUs whose fill is the two chains
 _M52 = (1 << 52) - 1
 
 # blocks(out, count, hi, lo, a_hi, a_lo, c_hi, c_lo): addresses of out (float64) and of the
@@ -52,8 +59,8 @@ kind = types.ExternalFunction(KIND, types.int64())
 
 def supported(features: str | None = None) -> bool:
     """Whether the CPU (LLVM's host features, or ``features``) has AVX-512 F and IFMA and
-    the environment leaves the fill to this loop (``UAVBENCH_FILL`` is not ``numba``)."""
-    if os.environ.get("UAVBENCH_FILL", "") == "numba":
+    the environment leaves the fill to this loop (``UAVBENCH_FILL`` is not set to another)."""
+    if os.environ.get("UAVBENCH_FILL", "") in ("numba", "lanes", "pairs"):
         return False
     if features is None:
         try:
@@ -63,16 +70,31 @@ def supported(features: str | None = None) -> bool:
     return {"+avx512f", "+avx512ifma"} <= set(features.split(","))
 
 
-def module_ir(ifma: bool) -> str:
-    """The LLVM IR of ``blocks`` and ``kind``: the IFMA loop, or (``ifma`` False) a
-    ``blocks`` that returns at once and a ``kind`` of 0."""
+def choice(features: str | None = None, cpu: str | None = None) -> int:
+    """The fill this process takes (``kind()``): ``IFMA`` where ``supported``, else
+    ``PAIRS`` on the CPUs named in ``PAIR_CPUS`` (LLVM's host name, or ``cpu``) or where
+    ``UAVBENCH_FILL`` is ``pairs``, else ``LANES_KIND``."""
+    asked = os.environ.get("UAVBENCH_FILL", "")
+    if asked in ("numba", "lanes"):
+        return LANES_KIND
+    if asked == "pairs":
+        return PAIRS
+    if supported(features):
+        return IFMA
+    return PAIRS if (ll.get_host_cpu_name() if cpu is None else cpu) in PAIR_CPUS \
+        else LANES_KIND
+
+
+def module_ir(kind_value: int) -> str:
+    """The LLVM IR of ``blocks`` and ``kind``: the IFMA loop and a ``kind`` of 1 for
+    ``IFMA``, else a ``blocks`` that returns at once and a ``kind`` of ``kind_value``."""
     i64 = ir.IntType(64)
     module = ir.Module("uavbench_pcg")
     module.triple = ll.get_process_triple()
     kind_fn = ir.Function(module, ir.FunctionType(i64, []), KIND)
-    ir.IRBuilder(kind_fn.append_basic_block("entry")).ret(ir.Constant(i64, 1 if ifma else 0))
+    ir.IRBuilder(kind_fn.append_basic_block("entry")).ret(ir.Constant(i64, kind_value))
     fn = ir.Function(module, ir.FunctionType(ir.VoidType(), [i64] * 8), NAME)
-    if not ifma:
+    if kind_value != IFMA:
         ir.IRBuilder(fn.append_basic_block("entry")).ret_void()
         return str(module)
     _ifma_loop(module, fn)
@@ -190,7 +212,7 @@ def _machine() -> ll.TargetMachine:
 
 def _register() -> ll.ExecutionEngine:
     """Compile the module for this CPU and register its two symbols (once per process)."""
-    module = ll.parse_assembly(module_ir(supported()))
+    module = ll.parse_assembly(module_ir(CHOICE))
     module.verify()
     engine = ll.create_mcjit_compiler(module, _machine())
     engine.finalize_object()
@@ -202,8 +224,11 @@ def _register() -> ll.ExecutionEngine:
 def object_code() -> bytes:
     """This process's module as an ELF object (the same IR and machine as the registered
     code), for ``uavbench bench-profile``'s map of function sizes."""
-    return _machine().emit_object(ll.parse_assembly(module_ir(supported())))
+    return _machine().emit_object(ll.parse_assembly(module_ir(CHOICE)))
 
 
+CHOICE = choice()      # the fill this process takes: kind()'s value
 _ENGINE = _register()  # kept alive: the registered addresses are its code
-ACTIVE = supported()   # whether numba's fills take this loop (kind() == 1)
+ACTIVE = CHOICE == IFMA  # whether numba's fills take this loop (kind() == 1)
+NAMES = {LANES_KIND: "numba's vector lanes", IFMA: "its blocks in AVX-512 IFMA",
+         PAIRS: "two scalar chains"}

@@ -31,7 +31,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from uavbench.algorithms.pcg_blocks import LANES
+from uavbench.algorithms.pcg_blocks import IFMA, LANES, PAIRS
 from uavbench.algorithms.pcg_blocks import blocks as ifma_blocks
 from uavbench.algorithms.pcg_blocks import kind as fill_kind
 from uavbench.jit import njit
@@ -129,6 +129,8 @@ _G4_HI, _G4_LO = _split(G4)
 # LANES (pcg_blocks): chains of the long fills, s_{j+L} = a^L s_j + c (a^(L-1) + ... + 1)
 _AL_HI, _AL_LO = _split(pow(MULTIPLIER, LANES, 1 << 128))
 _GL_HI, _GL_LO = _split(sum(pow(MULTIPLIER, k, 1 << 128) for k in range(LANES)) & MASK)
+_A2_HI, _A2_LO = _split(pow(MULTIPLIER, 2, 1 << 128))  # two chains: a^2, c (a + 1)
+_G2_HI, _G2_LO = _split((MULTIPLIER + 1) & MASK)
 _M32, _S32 = np.uint64(0xFFFFFFFF), np.uint64(32)  # the low-half mask, the half shift
 _AL0, _AL1 = _AL_LO & _M32, _AL_LO >> _S32
 # the exponents of 0.5 and 2^31: a 32-bit integer under 2^52 in the mantissa reads as
@@ -178,7 +180,7 @@ def _fill_lanes(out, words):
     zero = np.uint64(0)
     cl_hi, cl_lo = _mul_add(words[3], words[2], _GL_HI, _GL_LO, zero, zero)  # c G_L
     blocks = n // LANES
-    ifma = fill_kind() == 1 and out.strides[0] == 8  # the blocks in AVX-512 IFMA, apart
+    ifma = fill_kind() == IFMA and out.strides[0] == 8  # the blocks in AVX-512 IFMA, apart
     if ifma:
         ifma_blocks(out.ctypes.data, blocks, hi.ctypes.data, lo.ctypes.data, _AL_HI, _AL_LO,
                     cl_hi, cl_lo)
@@ -203,10 +205,36 @@ def _fill_lanes(out, words):
 
 
 @njit(cache=True)
+def _fill_pairs(out, words):
+    """``_fill`` for n >= 2 draws on the state words, in place, in two chains,
+    s_{j+2} = a^2 s_j + c (a + 1), each step LLVM's native 128-bit product (one 64 x 64 ->
+    128-bit and two 64-bit scalar multiplies) and each double ``_double``'s: the fill where
+    the scalar multiplier outruns the vector lanes (``pcg_blocks.choice``)."""
+    n = out.shape[0]
+    c_hi, c_lo, zero = words[3], words[2], np.uint64(0)
+    h1, l1 = _mul_add(words[1], words[0], _A_HI, _A_LO, c_hi, c_lo)  # s_1, s_2 as numpy
+    h2, l2 = _mul_add(h1, l1, _A_HI, _A_LO, c_hi, c_lo)
+    c2_hi, c2_lo = _mul_add(c_hi, c_lo, _G2_HI, _G2_LO, zero, zero)  # c (a + 1)
+    out[0], out[1] = _double(h1, l1), _double(h2, l2)
+    for j in range(1, n // 2):  # s_{2j+1}, s_{2j+2}: the chains do not wait for each other
+        h1, l1 = _mul_add(h1, l1, _A2_HI, _A2_LO, c2_hi, c2_lo)
+        h2, l2 = _mul_add(h2, l2, _A2_HI, _A2_LO, c2_hi, c2_lo)
+        out[2 * j], out[2 * j + 1] = _double(h1, l1), _double(h2, l2)
+    if n % 2:  # an odd count's last draw, one step from the newest state
+        h2, l2 = _mul_add(h2, l2, _A_HI, _A_LO, c_hi, c_lo)
+        out[n - 1] = _double(h2, l2)
+    words[1], words[0] = h2, l2
+
+
+@njit(cache=True)
 def _fill_words(out, words):
-    """``_fill`` on the generator's own state words (state lo, hi, inc lo, hi), in place."""
+    """``_fill`` on the generator's own state words (state lo, hi, inc lo, hi), in place:
+    the long fills in the loop ``pcg_blocks.choice`` took for this CPU."""
     if out.shape[0] >= 2 * LANES:
-        _fill_lanes(out, words)
+        if fill_kind() == PAIRS:
+            _fill_pairs(out, words)
+        else:
+            _fill_lanes(out, words)
         return
     zero = np.uint64(0)
     c4_hi, c4_lo = _mul_add(words[3], words[2], _G4_HI, _G4_LO, zero, zero)  # c4 = c G4

@@ -1,5 +1,6 @@
-"""The long fill's AVX-512 IFMA block loop (``algorithms/pcg_blocks.py``): numpy's doubles
-and state, whichever loop this CPU takes, and numba's own loop where it is asked for."""
+"""The long fill's loops (``algorithms/pcg_blocks.py``: AVX-512 IFMA blocks, numba's vector
+lanes, two scalar chains): numpy's doubles and state, whichever loop this CPU takes, and
+each of the others where the environment asks for it."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from uavbench.algorithms import pcg_blocks
-from uavbench.algorithms.uniform import _fill_lanes, _state_words, uniform
+from uavbench.algorithms.uniform import _fill_lanes, _fill_pairs, _state_words, uniform
 
 SIZES = (64, 65, 95, 2048, 2049, 4127, 30_000, 30_001, 100_003)
 
@@ -35,8 +36,11 @@ def test_the_fill_is_numpys_with_the_loop_this_cpu_takes():
     assert _same_as_numpy(range(12)) == 0
 
 
-def test_numbas_own_loop_when_the_environment_asks_for_it():
-    # a fresh process reads UAVBENCH_FILL at import: kind() is 0 and numba's loop fills
+@pytest.mark.parametrize("asked, taken", [("numba", pcg_blocks.LANES_KIND),
+                                          ("lanes", pcg_blocks.LANES_KIND),
+                                          ("pairs", pcg_blocks.PAIRS)])
+def test_the_loop_the_environment_asks_for(asked, taken):
+    # a fresh process reads UAVBENCH_FILL at import: kind() is the asked loop's, which fills
     code = ("import numpy as np\n"
             "from uavbench.algorithms import pcg_blocks\n"
             "from uavbench.algorithms.uniform import uniform\n"
@@ -46,11 +50,45 @@ def test_numbas_own_loop_when_the_environment_asks_for_it():
             "        a, b = np.random.default_rng(seed), np.random.default_rng(seed)\n"
             "        same = np.array_equal(uniform(a, n), b.random(n))\n"
             "        wrong += not (same and a.bit_generator.state == b.bit_generator.state)\n"
-            "print(pcg_blocks.ACTIVE, wrong)\n")
-    env = {**os.environ, "UAVBENCH_FILL": "numba"}
+            "print(pcg_blocks.ACTIVE, pcg_blocks.CHOICE, wrong)\n")
+    env = {**os.environ, "UAVBENCH_FILL": asked}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                           text=True, check=True)
-    assert done.stdout.split() == ["False", "0"]
+    assert done.stdout.split() == ["False", str(taken), "0"]
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 64, 65, 2049, 30_001])
+def test_the_two_chains_are_numpys_stream(n):
+    # called directly, whichever loop this CPU takes: odd counts end one step after chain 2
+    for seed in range(4):
+        rng, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+        rng.random(seed)
+        numpys.random(seed)
+        out = np.full(2 * n, -1.0)
+        _fill_pairs(out[::2], _state_words(rng.bit_generator))
+        assert np.array_equal(out[::2], numpys.random(n))
+        assert np.all(out[1::2] == -1.0)
+        assert rng.bit_generator.state == numpys.bit_generator.state
+
+
+def test_the_cpus_choice():
+    ifma, plain = "+avx2,+avx512f,+avx512ifma,+fma", "+avx2,+fma"
+    assert pcg_blocks.choice(ifma, "znver4") == pcg_blocks.IFMA
+    assert pcg_blocks.choice(plain, "znver2") == pcg_blocks.PAIRS
+    assert pcg_blocks.choice(plain, "znver1") == pcg_blocks.PAIRS
+    assert pcg_blocks.choice(plain, "skylake") == pcg_blocks.LANES_KIND
+    assert pcg_blocks.choice(plain, "znver3") == pcg_blocks.LANES_KIND
+
+
+def test_the_environment_overrides_the_cpus_choice(monkeypatch):
+    ifma = "+avx2,+avx512f,+avx512ifma,+fma"
+    monkeypatch.setenv("UAVBENCH_FILL", "pairs")
+    assert pcg_blocks.choice(ifma, "icelake-server") == pcg_blocks.PAIRS
+    monkeypatch.setenv("UAVBENCH_FILL", "lanes")
+    assert pcg_blocks.choice(ifma, "znver2") == pcg_blocks.LANES_KIND
+    monkeypatch.setenv("UAVBENCH_FILL", "something else")  # the CPU's choice
+    assert pcg_blocks.choice(ifma, "znver2") == pcg_blocks.IFMA
+    assert pcg_blocks.choice("+avx2", "znver2") == pcg_blocks.PAIRS
 
 
 def test_a_strided_output_takes_numbas_loop():
@@ -102,10 +140,12 @@ def test_the_cpu_check_and_the_ir():
     assert pcg_blocks.supported("+avx2,+avx512f,+avx512ifma,+fma")
     assert not pcg_blocks.supported("+avx2,+avx512f,-avx512ifma")
     assert not pcg_blocks.supported("+avx2,+fma")
-    ifma, plain = pcg_blocks.module_ir(True), pcg_blocks.module_ir(False)
+    ifma, plain = pcg_blocks.module_ir(pcg_blocks.IFMA), pcg_blocks.module_ir(0)
+    pairs = pcg_blocks.module_ir(pcg_blocks.PAIRS)
     assert "vpmadd52l" in ifma and "vpmadd52h" in ifma and '"prefer-vector-width"="512"' in ifma
     assert "vpmadd52" not in plain and "ret i64 0" in plain
-    for text in (ifma, plain):
+    assert "vpmadd52" not in pairs and "ret i64 2" in pairs
+    for text in (ifma, plain, pairs):
         ll.parse_assembly(text).verify()
 
 

@@ -104,7 +104,7 @@ def machine() -> str:
             versions.append(f"{package} {metadata.version(package)}")
         except metadata.PackageNotFoundError:
             versions.append(f"{package} absent")
-    fill = "AVX-512 IFMA (pcg_blocks)" if pcg_blocks.ACTIVE else "numba's loop"
+    fill = f"{pcg_blocks.NAMES[pcg_blocks.CHOICE]} (pcg_blocks.choice)"
     return (f"machine: {cpu}, {cores} cores, Python {platform.python_version()}, "
             f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}"
             f"\nuniform fill: {fill}")
@@ -243,7 +243,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
         same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
         rows.append((algorithm.label, wall, told_wall, swept, told, alone, words, same))
         per_word = min(per_word, draw_time())  # the VM's speed moves: its best moment
-    fill = "its blocks in AVX-512 IFMA" if pcg_blocks.ACTIVE else "numba's loop"
+    fill = pcg_blocks.NAMES[pcg_blocks.CHOICE]
     for label, wall, told_wall, swept, told, alone, words, same in rows:
         drawing = words * per_word
         print(f"  {label:24s} {wall * 1e3:8.1f} {told_wall * 1e3:9.1f} {told_wall / wall:6.2f} "
