@@ -59,6 +59,45 @@ def row_square_norms(P, F, d):
 
 
 @njit(cache=True)
+def columns_square_norms(PT, F, d, a0, a1):
+    """``row_square_norms`` of P from its transpose PT (D, p): row i's two lanes are a0[i]
+    and a1[i] (scratch, (p,) each), summed in the same order, so d holds the same numbers;
+    the loops run over the rows, which the compiler turns into vector instructions (each
+    lane a row's own sum: nothing reassociated). 25 x 30 points, called in a compiled
+    loop on the AMD VM: 163 against 312 ns."""
+    dim, p = PT.shape
+    for i in range(p):
+        a0[i] = 0.0
+        a1[i] = 0.0
+    k = 0
+    while dim - k >= 8:
+        f0, f1, f2, f3 = F[k], F[k + 1], F[k + 2], F[k + 3]
+        f4, f5, f6, f7 = F[k + 4], F[k + 5], F[k + 6], F[k + 7]
+        for i in range(p):
+            s0, s2, s4, s6 = PT[k, i] - f0, PT[k + 2, i] - f2, PT[k + 4, i] - f4, \
+                PT[k + 6, i] - f6
+            a0[i] = s0 * s0 + (s2 * s2 + (s4 * s4 + (s6 * s6 + a0[i])))
+        for i in range(p):
+            s1, s3, s5, s7 = PT[k + 1, i] - f1, PT[k + 3, i] - f3, PT[k + 5, i] - f5, \
+                PT[k + 7, i] - f7
+            a1[i] = s1 * s1 + (s3 * s3 + (s5 * s5 + (s7 * s7 + a1[i])))
+        k += 8
+    while k < dim:  # the leftover columns, a pair at a time
+        f0 = F[k]
+        for i in range(p):
+            s0 = PT[k, i] - f0
+            a0[i] = s0 * s0 + a0[i]
+        if k + 1 < dim:
+            f1 = F[k + 1]
+            for i in range(p):
+                s1 = PT[k + 1, i] - f1
+                a1[i] = s1 * s1 + a1[i]
+        k += 2
+    for i in range(p):
+        d[i] = 0.0 + (a0[i] + a1[i])
+
+
+@njit(cache=True)
 def weighted_point_sum(w, P, out):
     """``out[:] = fermat_weber.weighted_rows(w, P)``: out = w_0 P_0, then out += w_i P_i for
     i = 1 .. p-1 (a product, then a sum: no fused multiply-add)."""
@@ -98,8 +137,9 @@ def weiszfeld(P, eta, F, iterations, tol):
     d = np.empty(p)
     inv = np.empty(p)
     num = np.empty(dim)
+    PT, a0, a1 = np.ascontiguousarray(P.T), np.empty(p), np.empty(p)  # the norms' layout
     for _ in range(iterations):
-        row_square_norms(P, F, d)
+        columns_square_norms(PT, F, d, a0, a1)
         for i in range(p):
             d[i] = np.sqrt(d[i])
         hit = first_within(d, tol)

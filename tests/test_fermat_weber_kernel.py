@@ -46,6 +46,18 @@ def test_row_square_norms_equal_einsum(dim):
         assert same_bits(d, np.einsum("ij,ij->i", diff, diff))
 
 
+@pytest.mark.parametrize("dim", range(1, 42))
+def test_the_norms_from_the_transpose_equal_the_rows(dim):
+    rng = np.random.default_rng(100 + dim)
+    for p in (1, 2, 3, 5, 7, 8, 25, 33, 130):
+        P, F = _points(rng, p, dim), rng.normal(size=dim)
+        rows, columns = np.empty(p), np.full(p, np.nan)
+        kernel.row_square_norms(P, F, rows)
+        kernel.columns_square_norms(np.ascontiguousarray(P.T), F, columns,
+                                    np.full(p, 7.0), np.full(p, -3.0))  # stale scratch
+        assert same_bits(columns, rows), (p, dim)
+
+
 @pytest.mark.parametrize("dim", [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 30, 31, 33, 64, 65])
 def test_weighted_point_sum_equals_the_rows_added_in_order(dim):
     rng = np.random.default_rng(dim)
