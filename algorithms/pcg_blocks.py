@@ -27,15 +27,17 @@ any kernel that fills. ``kind()`` tells the compiled code at run time which loop
 scalar chains in LLVM's native 128-bit products, on AMD Zen 2 (LLVM's ``znver2``): 30,000
 doubles took 1.50-1.52 against 1.90-1.91 ns each through the vector lanes on the 2-core AMD
 EPYC VM (Zen 1, ``znver1``, whose 256-bit vector operations split in two, is taken with
-it, unmeasured); ``LANES_KIND`` (0) for numba's vector loop elsewhere. ``UAVBENCH_FILL`` in the
-environment overrides the CPU's choice: ``numba`` or ``lanes`` for numba's vector loop,
-``pairs`` for the two chains (any other value: the CPU's choice). Every loop gives the
-same doubles and states; where IFMA is not taken the symbol ``blocks`` does nothing.
+it, unmeasured); ``LANES_KIND`` (0) for numba's vector loop elsewhere. ``UAVBENCH_FILL``
+in the environment overrides the CPU's choice: ``numba`` or ``lanes`` for numba's vector
+loop, ``pairs`` for the two chains (any other value: one line on stderr, and the CPU's
+choice). Every loop gives the same doubles and states; where IFMA is not taken the symbol
+``blocks`` does nothing.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 
 import llvmlite.binding as ll
 from llvmlite import ir
@@ -79,6 +81,9 @@ def choice(features: str | None = None, cpu: str | None = None) -> int:
         return LANES_KIND
     if asked == "pairs":
         return PAIRS
+    if asked:  # every loop draws the same numbers: one line, and the CPU's choice
+        sys.stderr.write(f"uavbench: UAVBENCH_FILL={asked!r} is not one of numba, lanes, "
+                         "pairs; the CPU's choice fills\n")
     if supported(features):
         return IFMA
     return PAIRS if (ll.get_host_cpu_name() if cpu is None else cpu) in PAIR_CPUS \

@@ -86,9 +86,15 @@ def test_the_environment_overrides_the_cpus_choice(monkeypatch):
     assert pcg_blocks.choice(ifma, "icelake-server") == pcg_blocks.PAIRS
     monkeypatch.setenv("UAVBENCH_FILL", "lanes")
     assert pcg_blocks.choice(ifma, "znver2") == pcg_blocks.LANES_KIND
-    monkeypatch.setenv("UAVBENCH_FILL", "something else")  # the CPU's choice
-    assert pcg_blocks.choice(ifma, "znver2") == pcg_blocks.IFMA
+
+
+def test_an_unknown_fill_is_named_and_the_cpus_choice_fills(monkeypatch, capsys):
+    monkeypatch.setenv("UAVBENCH_FILL", "pair")
+    assert pcg_blocks.choice("+avx2,+avx512f,+avx512ifma", "znver2") == pcg_blocks.IFMA
     assert pcg_blocks.choice("+avx2", "znver2") == pcg_blocks.PAIRS
+    said = capsys.readouterr().err.splitlines()
+    assert said == ["uavbench: UAVBENCH_FILL='pair' is not one of numba, lanes, pairs; the "
+                    "CPU's choice fills"] * 2
 
 
 def test_a_strided_output_takes_numbas_loop():
