@@ -71,7 +71,8 @@ def test_the_two_chains_are_numpys_stream(n):
         assert rng.bit_generator.state == numpys.bit_generator.state
 
 
-def test_the_cpus_choice():
+def test_the_cpus_choice(monkeypatch):
+    monkeypatch.delenv("UAVBENCH_FILL", raising=False)
     ifma, plain = "+avx2,+avx512f,+avx512ifma,+fma", "+avx2,+fma"
     assert pcg_blocks.choice(ifma, "znver4") == pcg_blocks.IFMA
     assert pcg_blocks.choice(plain, "znver2") == pcg_blocks.PAIRS
