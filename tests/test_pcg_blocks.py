@@ -143,7 +143,8 @@ def test_the_ifma_blocks_step_every_chain_as_the_lcg_does():
     assert [(int(h) << 64) | int(low) for h, low in zip(hi, lo, strict=True)] == chain
 
 
-def test_the_cpu_check_and_the_ir():
+def test_the_cpu_check_and_the_ir(monkeypatch):
+    monkeypatch.delenv("UAVBENCH_FILL", raising=False)
     assert pcg_blocks.supported("+avx2,+avx512f,+avx512ifma,+fma")
     assert not pcg_blocks.supported("+avx2,+avx512f,-avx512ifma")
     assert not pcg_blocks.supported("+avx2,+fma")
