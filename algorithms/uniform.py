@@ -7,6 +7,9 @@ s_{j+1} = a s_j + c (mod 2^128), and turns each new state into a double; here th
 split into four interleaved chains, s_{j+4} = a^4 s_j + c (a^3 + a^2 + a + 1), whose
 multiplications do not wait for one another. The arithmetic is exact (integers mod 2^128),
 so the numbers are the same; drawing 30,000 takes about 1.5x less time than numpy's loop.
+Fills of 64 or more take the loop ``pcg_blocks.choice`` picks for this CPU: 32 vector
+lanes (``_fill_lanes``, with AVX-512 IFMA blocks where the CPU has them) or two scalar
+chains (``_fill_pairs``), the same numbers either way.
 
 The PCG64 details (O'Neill 2014; numpy's ``random/src/pcg64``): multiplier
 a = 2549297995355413924 * 2^64 + 4865540595714422341, output XSL-RR
