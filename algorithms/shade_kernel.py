@@ -152,9 +152,9 @@ def trial_kernel(X, archive, order, picks, count, draw1, draw2, F, Fw, CR, rand,
                  upper):
     """One generation's trial vectors U (N, D) (``shade.trials_reference``).
 
-    ``order``: the stable order of the costs; ``picks`` (N,) U[0,1) and ``count`` the pbest
-    draw; ``draw1``, ``draw2`` (N,) the donors' raw draws; ``rand`` (N, D) and ``jrand`` (N,)
-    the binomial crossover's draws.
+    ``order``: the stable order of the costs (its first ``count`` at least); ``picks`` (N,)
+    U[0,1) and ``count`` the pbest draw; ``draw1``, ``draw2`` (N,) the donors' raw draws;
+    ``rand`` (N, D) and ``jrand`` (N,) the binomial crossover's draws.
     """
     n, dim = X.shape
     U = np.empty((n, dim))
@@ -255,6 +255,22 @@ def smallest(values, count):
             keep[m] = i
             m += 1
     return keep
+
+
+SELECT_FROM = 200  # rows from which the pbest head is selected, not sorted (head_in_order)
+
+
+@njit(cache=True)
+def head_in_order(values, count):
+    """``np.argsort(values, kind="stable")[:count]``: the stable order's first ``count``
+    (the pbest candidates; no NaN, the runner refuses it). From ``SELECT_FROM`` rows the
+    ``count`` are selected first (``smallest``) and only they are sorted: 540 costs and a
+    head of 59 take about 6 against 9 us (the 2-core VM); below, numba's merge sort of all.
+    The order is unique, so either way gives the same indices."""
+    if values.shape[0] < SELECT_FROM:
+        return np.argsort(values, kind="mergesort")[:count]
+    keep = smallest(values, count)  # ascending indices: the sort below keeps ties in order
+    return keep[np.argsort(values[keep], kind="mergesort")]
 
 
 @njit(cache=True)
@@ -370,7 +386,7 @@ def shade_terrain_run(X, fitness, archive, M_F, M_CR, terminal, slot, evaluation
                 p_min + (p_max - p_min) * spent
         # current-to-pbest/1/bin with the archive; the archive's deletion keys
         count = min(max(2, int(math.floor(n * p + 0.5))), n)
-        order = np.argsort(fitness, kind="mergesort")  # the stable order
+        order = head_in_order(fitness, count)  # the stable order's first count
         U, keys = drawn_generation(words, buffer, X, archive, order, count, F, Fw, CR, lower,
                                    upper)
         f = np.empty(n)

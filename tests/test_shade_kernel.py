@@ -12,7 +12,7 @@ from bits import same_bits, twin_generators
 
 from uavbench.algorithms import jso, lshade, shade
 from uavbench.algorithms.base import stable_order
-from uavbench.algorithms.shade_kernel import smallest
+from uavbench.algorithms.shade_kernel import SELECT_FROM, head_in_order, smallest
 from uavbench.experiments.runner import Budget, run
 from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
@@ -59,6 +59,16 @@ def test_smallest_is_the_head_of_the_stable_order():
             a = np.round(a * rng.integers(1, 20), 0) * rng.choice([-1.0, 1.0], n)
             a[rng.random(n) < 0.2] = np.inf
         assert same_bits(smallest(a, count), np.sort(stable_order(a)[:count]))
+
+
+def test_the_pbest_head_is_the_stable_orders_first_rows_either_side_of_select_from():
+    rng = np.random.default_rng(2)
+    for trial in range(2000):
+        n = int(rng.integers(SELECT_FROM - 60, SELECT_FROM + 400)) if trial % 4 else \
+            int(rng.integers(2, 80))
+        count = [2, n, int(rng.integers(2, n + 1))][trial % 3]
+        a = _costs(rng, n, ties=bool(trial % 2), infinite=[0.0, 0.3, 0.95][trial % 3])
+        assert same_bits(head_in_order(a, count), stable_order(a)[:count])
 
 
 @pytest.mark.parametrize("seed", range(30))
