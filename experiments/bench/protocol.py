@@ -21,6 +21,7 @@ separate virtual environment for it).
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import re
@@ -197,6 +198,33 @@ def draw_time(words: int = 30_000) -> float:
     return best
 
 
+def clock_hz(steps: int = 20_000_000) -> float:
+    """The core's clock as a dependent chain of 64-bit multiply-adds runs it: each step waits
+    for the last (3 cycles a multiply and 1 an add on the x86-64 cores of this decade), so
+    it counts cycles whatever else shares the core. The best of 5 timings."""
+    chain = _multiply_chain()
+    chain(10, np.uint64(3))  # compiled
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        chain(steps, np.uint64(3))
+        best = min(best, time.perf_counter() - t0)
+    return 4 * steps / best
+
+
+@functools.lru_cache(maxsize=1)
+def _multiply_chain():
+    from uavbench.jit import njit  # numba: only the bench compiles it
+
+    @njit
+    def chain(steps: int, x: np.uint64) -> np.uint64:
+        for i in range(steps):  # x <- x c + i: the product must be done before the add
+            x = x * np.uint64(0x9E3779B97F4A7C15) + np.uint64(i)
+        return x
+
+    return chain
+
+
 def cost_alone(problem, swarms: list[np.ndarray], evaluations: int) -> float:
     """Seconds to price a run's rows again through ``problem.evaluate``, in the run's order,
     scaled to its counted evaluations (speculation's discarded rows are priced too, then
@@ -264,7 +292,12 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
           " them,\n  cost / (cost + draws): numbers pinned to numpy's stream cannot go above it."
           "\n  discarded: rows moved"
           " speculatively and thrown away unseen (SPSO's and DE's exact asynchronous\n  updates"
-          " speculate when asked and told). A run that differs from ask/tell's is flagged.\n")
+          " speculate when asked and told). A run that differs from ask/tell's is flagged.")
+    hz = clock_hz()
+    print(f"  the fill's best, {per_word * 1e9:.2f} ns a double, is {per_word * hz:.1f} cycles of"
+          f" the {hz / 1e9:.2f} GHz that a dependent\n  multiply-add chain shows (4 cycles a"
+          " step): more cycles than in a quiet spell mean that something else\n  shares the"
+          " core's multiplier, not a slower clock.\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
