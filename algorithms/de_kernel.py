@@ -13,7 +13,13 @@ import numpy as np
 from uavbench.algorithms.numpy_float import copy_row, np_clip
 from uavbench.algorithms.uniform import _fill_words, below
 from uavbench.jit import njit
-from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
+from uavbench.problems.terrain.kernel import (
+    BLOCK,
+    block_scratch,
+    price_rows,
+    unowned,
+    unowned_work,
+)
 
 
 @njit(cache=True, inline="always")
@@ -225,8 +231,31 @@ def in_place_terrain_sweep(X, J, donors, beta_u, beta_min, beta_width, cross_u, 
     U, costs, priced = np.empty((BLOCK, dim)), np.empty(n), np.empty(BLOCK)
     # per target of the block: whether its trial waits, and its row of U once built
     waiting, slot = np.empty(BLOCK, dtype=np.bool_), np.empty(BLOCK, dtype=np.int64)
+    best_f, finite = _in_place_blocks(X, J, donors, beta_u, beta_min, beta_width, cross_u,
+                                      rate, j_rand, lower, upper, strict, best_x, best_f,
+                                      kernel, x, y, z, out, work, U, costs, priced, waiting,
+                                      slot)
+    return costs, best_f, finite
+
+
+@njit(cache=True)
+def _in_place_blocks(X, J, donors, beta_u, beta_min, beta_width, cross_u, rate, j_rand, lower,
+                     upper, strict, best_x, best_f, kernel, x, y, z, out, work, U, costs,
+                     priced, waiting, slot):
+    """``in_place_terrain_sweep``'s blocks and waves on ``unowned`` views of the arguments
+    (the caller holds them: a wave's pricing counts no references), its scratch arrays
+    given: (best_f, whether every trial was finite), the costs into ``costs``."""
+    n, dim = X.shape
+    X, J, donors, beta_u, cross_u, j_rand, lower, upper, best_x = unowned(X), unowned(J), \
+        unowned(donors), unowned(beta_u), unowned(cross_u), unowned(j_rand), unowned(lower), \
+        unowned(upper), unowned(best_x)
+    x, y, z, out, work, U, costs, priced, waiting, slot = unowned(x), unowned(y), \
+        unowned(z), unowned(out), unowned_work(work), unowned(U), unowned(costs), \
+        unowned(priced), unowned(waiting), unowned(slot)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
+    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
+        unowned(cp)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
         # the block's independent trials, built now (the others wait for their turn)
@@ -236,7 +265,7 @@ def in_place_terrain_sweep(X, J, donors, beta_u, beta_min, beta_width, cross_u, 
             if not waiting[j]:
                 if not _drawn_row(X, b + j, donors, beta_u, beta_min, beta_width, cross_u,
                                   rate, j_rand, lower, upper, U, rows):
-                    return costs, best_f, False
+                    return best_f, False
                 slot[j] = rows
                 rows += 1
         # ... priced together
@@ -253,7 +282,7 @@ def in_place_terrain_sweep(X, J, donors, beta_u, beta_min, beta_width, cross_u, 
                     if waiting[i] and not _waits(donors, b + i, t):
                         if not _drawn_row(X, b + i, donors, beta_u, beta_min, beta_width,
                                           cross_u, rate, j_rand, lower, upper, U, rows):
-                            return costs, best_f, False
+                            return best_f, False
                         waiting[i] = False
                         slot[i] = rows
                         rows += 1
@@ -273,7 +302,7 @@ def in_place_terrain_sweep(X, J, donors, beta_u, beta_min, beta_width, cross_u, 
                 best_f = f
                 for d in range(dim):
                     best_x[d] = U[s, d]
-    return costs, best_f, True
+    return best_f, True
 
 
 @njit(cache=True)

@@ -30,6 +30,8 @@ from uavbench.problems.terrain.kernel import (
     price_rows,
     price_until,
     rows_finite,
+    unowned,
+    unowned_work,
 )
 
 
@@ -114,9 +116,25 @@ def async_terrain_sweep(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax
     n, dim = X.shape
     x, y, z, out, work = block_scratch(dim)
     Xb, Vb = np.empty((BLOCK, dim)), np.empty((BLOCK, dim))
+    return _async_blocks(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax, lower,
+                         upper, mirror, fitness, kernel, x, y, z, out, work, Xb, Vb)
+
+
+@njit(cache=True)
+def _async_blocks(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax, lower, upper,
+                  mirror, fitness, kernel, x, y, z, out, work, Xb, Vb):
+    """``async_terrain_sweep``'s blocks on ``unowned`` views of the arguments (the caller
+    holds them: a restart's pricing counts no references), its scratch arrays given."""
+    n, dim = X.shape
+    X, V, Xp, Jp, R1, R2, attractor, fitness = unowned(X), unowned(V), unowned(Xp), \
+        unowned(Jp), unowned(R1), unowned(R2), unowned(attractor), unowned(fitness)
+    x, y, z, out, work, Xb, Vb = unowned(x), unowned(y), unowned(z), unowned(out), \
+        unowned_work(work), unowned(Xb), unowned(Vb)
     # the problem's cost arguments, named: an inlined cost function takes no *args
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
+    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
+        unowned(cp)
     improved = -1
     tiled = tiles(attractor, vmax, lower, upper, BLOCK)
     for b in range(0, n, BLOCK):
@@ -169,11 +187,24 @@ def sync_terrain_step(X, V, Xp, Jp, R1, R2, attractor, w, c1, c2, vmax, lower, u
     place changes a number: the same arrays as ``move``, the problem's ``evaluate`` and
     ``improve_personal_best`` (tested).
     """
-    n, dim = X.shape
-    x, y, z, out, work = block_scratch(dim)
+    x, y, z, out, work = block_scratch(X.shape[1])
+    return _sync_blocks(X, V, Xp, Jp, R1, R2, tiles(attractor, vmax, lower, upper, BLOCK), w,
+                        c1, c2, mirror, kernel, costs, x, y, z, out, work)
+
+
+@njit(cache=True)
+def _sync_blocks(X, V, Xp, Jp, R1, R2, tiled, w, c1, c2, mirror, kernel, costs, x, y, z, out,
+                 work):
+    """``sync_terrain_step``'s blocks on ``unowned`` views of the arguments (the caller
+    holds them: a block counts no references), its scratch arrays and ``tiles`` given."""
+    n = X.shape[0]
+    X, V, Xp, Jp, R1, R2, tiled, costs = unowned(X), unowned(V), unowned(Xp), unowned(Jp), \
+        unowned(R1), unowned(R2), unowned(tiled), unowned(costs)
+    x, y, z, out, work = unowned(x), unowned(y), unowned(z), unowned(out), unowned_work(work)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
-    tiled = tiles(attractor, vmax, lower, upper, BLOCK)
+    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
+        unowned(cp)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
         # the block's moves, eqs. (15)-(18), in place

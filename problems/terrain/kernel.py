@@ -23,7 +23,8 @@ import math
 import weakref
 
 import numpy as np
-from numba import njit
+from numba import carray, njit, types
+from numba.extending import intrinsic, overload
 
 from uavbench.problems.terrain.cost import PaperCostParams, SpsoCostParams
 
@@ -490,6 +491,50 @@ def rows_finite(X: np.ndarray, start: int, stop: int) -> bool:
     return True
 
 
+# ---- views that count no references: a priced block costs no atomic increments --------------
+
+
+@intrinsic
+def _data(typingctx, a):
+    """The pointer to array a's first element."""
+    if not isinstance(a, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+    return types.CPointer(a.dtype)(a), codegen
+
+
+def unowned(a: np.ndarray) -> np.ndarray:
+    """a as a view that holds no reference to its memory (numba's ``carray`` of its data),
+    in compiled code; a itself for an array numba cannot prove C-contiguous.
+
+    numba counts the references to an array's memory with atomic increments: every slice,
+    every binding of an inlined function's argument, every unpacked tuple. A block priced
+    through ``price_rows`` made some forty of them, about 280 ns a call whatever the
+    block's size (a wave of one row in DE's sweep: 690 against 416 ns a row in blocks of
+    32). The views made here, and every slice of them, make none. They must not outlive
+    the memory they show: take them only of a compiled function's own arguments (its caller
+    holds those until it returns), and never return them."""
+    return a
+
+
+@overload(unowned, inline="always")
+def _unowned(a):
+    if isinstance(a, types.Array) and a.layout == "C":
+        return lambda a: carray(_data(a), a.shape)
+    return lambda a: a
+
+
+@njit(cache=True, inline="always")
+def unowned_work(work: tuple) -> tuple:
+    """``scratch``'s work arrays as ``unowned`` views (the same rules)."""
+    a, dx, dy, da, nxy, k_in, k_out, on_map = work
+    return (unowned(a), unowned(dx), unowned(dy), unowned(da), unowned(nxy), unowned(k_in),
+            unowned(k_out), unowned(on_map))
+
+
 @njit(cache=True)
 def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
@@ -508,12 +553,29 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
     if not rows_finite(X, 0, n):  # the problem refuses non-finite candidates
         return False
     x, y, z, out, work = block_scratch(dim)
-    for b in range(0, n, BLOCK):
-        m = min(BLOCK, n - b)
+    price_blocks(X, costs, x, y, z, out, work, spherical, start, end, ncols, nrows, zlo, zhi,
+                 azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+    return True
+
+
+@njit(cache=True)
+def price_blocks(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray,
+                 z: np.ndarray, out: np.ndarray, work: tuple, spherical: bool,
+                 start: np.ndarray, end: np.ndarray, ncols: float, nrows: float, zlo: float,
+                 zhi: float, azimuth_from_y: bool, variant: int, H: np.ndarray,
+                 threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> None:
+    """``cost_swarm``'s blocks, ``price_rows`` on ``unowned`` views of the arguments (the
+    caller holds them): costs[n] for every row of X, with the scratch x, y, z, out, work of
+    ``block_scratch``."""
+    X, costs, x, y, z, out = unowned(X), unowned(costs), unowned(x), unowned(y), unowned(z), \
+        unowned(out)
+    work, start, end, H, threats, cp = unowned_work(work), unowned(start), unowned(end), \
+        unowned(H), unowned(threats), unowned(cp)
+    for b in range(0, X.shape[0], BLOCK):
+        m = min(BLOCK, X.shape[0] - b)
         price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work, spherical,
                    start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
                    zmin, zmax, cp)
-    return True
 
 
 def compact_dem(H: np.ndarray) -> np.ndarray:
