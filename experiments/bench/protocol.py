@@ -296,7 +296,7 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
     hz = clock_hz()
     print(f"  the fill's best, {per_word * 1e9:.2f} ns a double, is {per_word * hz:.1f} cycles of"
           f" the {hz / 1e9:.2f} GHz that a dependent\n  multiply-add chain shows (4 cycles a"
-          " step): more cycles than in a quiet spell mean that something else\n  shares the"
+          " step): more cycles than in a quiet spell mean that\n  something else shares the"
           " core's multiplier, not a slower clock.\n")
 
 
