@@ -264,9 +264,10 @@ SELECT_FROM = 200  # rows from which the pbest head is selected, not sorted (hea
 def head_in_order(values, count):
     """``np.argsort(values, kind="stable")[:count]``: the stable order's first ``count``
     (the pbest candidates; no NaN, the runner refuses it). From ``SELECT_FROM`` rows the
-    ``count`` are selected first (``smallest``) and only they are sorted: 540 costs and a
-    head of 59 take about 6 against 9 us (the 2-core VM); below, numba's merge sort of all.
-    The order is unique, so either way gives the same indices."""
+    ``count`` are selected first (``smallest``) and only they are sorted: 466 costs and a
+    head of 117 take 6.1 against 9.2 us, 300 and 60 3.6 against 5.4 us, but 100 and 15 1.65
+    against 1.44 us (the 2-core VM); below, numba's merge sort of all. The order is unique,
+    so either way gives the same indices."""
     if values.shape[0] < SELECT_FROM:
         return np.argsort(values, kind="mergesort")[:count]
     keep = smallest(values, count)  # ascending indices: the sort below keeps ties in order
