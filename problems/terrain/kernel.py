@@ -511,12 +511,12 @@ def unowned(a: np.ndarray) -> np.ndarray:
     in compiled code; a itself for an array numba cannot prove C-contiguous.
 
     numba counts the references to an array's memory with atomic increments: every slice,
-    every binding of an inlined function's argument, every unpacked tuple. A block priced
-    through ``price_rows`` made some forty of them, about 280 ns a call whatever the
-    block's size (a wave of one row in DE's sweep: 690 against 416 ns a row in blocks of
-    32). The views made here, and every slice of them, make none. They must not outlive
-    the memory they show: take them only of a compiled function's own arguments (its caller
-    holds those until it returns), and never return them."""
+    every binding of an inlined function's argument, every unpacked tuple. They cost a
+    ``price_rows`` call about 280 ns whatever the block's size (s1, near-feasible paths,
+    the 2-core VM: rows priced one at a time 690 ns a row against 416 in blocks of 32;
+    through these views 433 against 408). The views made here, and every slice of them,
+    count none. They must not outlive the memory they show: take them only of a compiled
+    function's own arguments (its caller holds those until it returns), never return them."""
     return a
 
 
