@@ -18,6 +18,7 @@ from uavbench.problems.terrain.kernel import (
     block_scratch,
     price_rows,
     unowned,
+    unowned_kernel,
     unowned_work,
 )
 
@@ -253,9 +254,7 @@ def _in_place_blocks(X, J, donors, beta_u, beta_min, beta_width, cross_u, rate, 
         unowned(z), unowned(out), unowned_work(work), unowned(U), unowned(costs), \
         unowned(priced), unowned(waiting), unowned(slot)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
-        unowned(cp)
+     zmin, zmax, cp) = unowned_kernel(kernel)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
         # the block's independent trials, built now (the others wait for their turn)

@@ -31,6 +31,7 @@ from uavbench.problems.terrain.kernel import (
     price_until,
     rows_finite,
     unowned,
+    unowned_kernel,
     unowned_work,
 )
 
@@ -132,9 +133,7 @@ def _async_blocks(X, V, Xp, Jp, R1, R2, attractor, best_f, w, c1, c2, vmax, lowe
         unowned_work(work), unowned(Xb), unowned(Vb)
     # the problem's cost arguments, named: an inlined cost function takes no *args
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
-        unowned(cp)
+     zmin, zmax, cp) = unowned_kernel(kernel)
     improved = -1
     tiled = tiles(attractor, vmax, lower, upper, BLOCK)
     for b in range(0, n, BLOCK):
@@ -202,9 +201,7 @@ def _sync_blocks(X, V, Xp, Jp, R1, R2, tiled, w, c1, c2, mirror, kernel, costs, 
         unowned(R1), unowned(R2), unowned(tiled), unowned(costs)
     x, y, z, out, work = unowned(x), unowned(y), unowned(z), unowned(out), unowned_work(work)
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    start, end, H, threats, cp = unowned(start), unowned(end), unowned(H), unowned(threats), \
-        unowned(cp)
+     zmin, zmax, cp) = unowned_kernel(kernel)
     for b in range(0, n, BLOCK):
         m = min(BLOCK, n - b)
         # the block's moves, eqs. (15)-(18), in place

@@ -535,6 +535,15 @@ def unowned_work(work: tuple) -> tuple:
             unowned(k_out), unowned(on_map))
 
 
+@njit(cache=True, inline="always")
+def unowned_kernel(kernel: tuple) -> tuple:
+    """``row_kernel``'s tuple with its arrays as ``unowned`` views (the same rules)."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    return (spherical, unowned(start), unowned(end), ncols, nrows, zlo, zhi, azimuth_from_y,
+            variant, unowned(H), unowned(threats), zmin, zmax, unowned(cp))
+
+
 @njit(cache=True)
 def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
