@@ -14,11 +14,10 @@ Each rule runs the optimizer through the suite's own runner on a small box-bound
 ``ContractError`` (an ``AssertionError``) naming the broken rule. The rules, in order
 (``RULES``): interface, shapes, bounds, counted evaluations, monotone best, one iterate =
 one iteration, infeasible start, same seed same history, different seeds differ, no global
-random state, budget respected, and for an optimizer with the optional ``sweep``,
-``sweeps`` (one or many whole iterations priced through a problem's compiled cost) or
-``redraws`` (the initial redraws in one compiled loop), compiled loops: its run on the
-embedded terrain E1 (spherical paths) with them is the same run asked and told (curve,
-best, evaluations, the generator's state).
+random state, budget respected, and for an optimizer with a fused loop registered on the
+terrain problem (``uavbench.fused.FUSED``), fused loops: its run on the embedded terrain E1
+(spherical paths) through the fused loop is the same run asked and told (curve, best,
+evaluations, the generator's state).
 """
 
 from __future__ import annotations
@@ -37,7 +36,7 @@ from uavbench.problems.benchmarks import Sphere
 RULES = ("interface", "shapes", "bounds", "counted evaluations", "monotone best",
          "one iterate = one iteration", "infeasible start", "same seed same history",
          "different seeds differ", "no global random state", "budget respected",
-         "compiled loops")
+         "fused loops")
 
 
 class ContractError(AssertionError):
@@ -136,8 +135,8 @@ def check_algorithm(algorithm: Algorithm, params: Any = None, *, dim: int = 5,
                                     "only")
         if "budget respected" in want:
             _check_budget(go, result)
-        if "compiled loops" in want:
-            _check_compiled_loops(algorithm, params, seed, iterations)
+        if "fused loops" in want:
+            _check_fused_loops(algorithm, params, seed, iterations)
     finally:
         np.random.set_state(outer_np)  # noqa: NPY002 (the kit inspects the global state)
         random.setstate(outer_py)
@@ -259,36 +258,31 @@ def _check_budget(go: Callable, reference: RunResult) -> None:
                             f"{target} went on to {result.evaluations}")
 
 
-def _check_compiled_loops(algorithm: Algorithm, params: Any, seed: int,
-                          iterations: int) -> None:
-    """With a ``sweep``, ``sweeps`` or ``redraws``: the run through the terrain problem's
-    compiled cost (``row_kernels=True``) must be the run asked and told, over at least 40
-    iterations (the curves of shorter runs may not have moved yet)."""
-    if all(getattr(algorithm, field, None) is None for field in ("sweep", "sweeps", "redraws")):
-        return
+def _check_fused_loops(algorithm: Algorithm, params: Any, seed: int,
+                       iterations: int) -> None:
+    """With a fused loop registered for (this algorithm, "terrain"): the run through it
+    must be the run asked and told, over at least 40 iterations (the curves of shorter runs
+    may not have moved yet)."""
+    from uavbench.fused import fused_loop
     from uavbench.problems import build_problem
     from uavbench.problems.terrain.scenario import read_config
 
     # E1's spherical paths: feasible ones within a few draws, so the runs search
     terrain = build_problem({**read_config("e1"), "data_dir": None, "encoding": "spherical"})
+    if fused_loop(algorithm.name, terrain) is None:
+        return
     results, states = [], []
-    for kernels in (False, True):
+    for fused in (False, True):
         rng = np.random.default_rng(seed)
-        try:
-            results.append(_guarded(lambda rng=rng, kernels=kernels: run(
-                algorithm, params, terrain, Budget(iterations=max(iterations, 40)), rng,
-                max_redraws=1000, row_kernels=kernels)))
-        except ValueError as error:  # the runner's check of redraws against init
-            if "redraws" not in str(error):
-                raise
-            raise ContractError("compiled loops", str(error)) from None
+        results.append(_guarded(lambda rng=rng, fused=fused: run(
+            algorithm, params, terrain, Budget(iterations=max(iterations, 40)), rng,
+            max_redraws=1000, fused=fused)))
         states.append(rng.bit_generator.state)
     told, looped = results
     if not (_same(told, looped) and told.best_f == looped.best_f and states[0] == states[1]):
-        raise ContractError("compiled loops", "the run through the problem's compiled cost "
-                            "(sweep / sweeps / redraws, row_kernels=True) is not the run asked "
-                            "and told (curve, best, evaluations or the generator's draws "
-                            "differ)")
+        raise ContractError("fused loops", "the run through the fused loop (uavbench.fused) "
+                            "is not the run asked and told (curve, best, evaluations or the "
+                            "generator's draws differ)")
 
 
 def _same(a: RunResult, b: RunResult) -> bool:

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uavbench.algorithms.base import Algorithm
+from uavbench.fused import fused_loop
 from uavbench.problems.base import Problem
 
 if TYPE_CHECKING:  # pandas is imported when a curve is first asked for (not in workers)
@@ -82,10 +83,10 @@ class Counter:
 
     def count(self, problem: Problem, raw: np.ndarray, rows: int,
               copy: bool = True) -> np.ndarray:
-        """Check and count ``rows`` costs the problem computed (``evaluate`` or its row kernel).
+        """Check and count ``rows`` costs the problem computed (``evaluate`` or a fused loop).
 
         Returns them as a new float64 array; with ``copy=False`` float64 costs come back
-        as they are (a compiled loop's own array: 40,000 costs copied cost about 0.1 ms)."""
+        as they are (a fused loop's own array, not copied)."""
         raw = np.asarray(raw)
         if raw.dtype.kind not in "fiu" or raw.dtype == np.bool_:
             raise ValueError(f"problem {_name(problem)!r}: evaluate must return real costs, got "
@@ -106,34 +107,18 @@ def _name(problem: Problem) -> str:
 
 
 def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Generator,
-          counter: Counter, max_redraws: int = 0, row_kernel: Any = None) -> Any:
+          counter: Counter, max_redraws: int = 0) -> Any:
     """Initialise the algorithm and tell it its first population.
 
     With ``max_redraws > 0`` the whole initial population is drawn again (the algorithm's
     own ``init``), up to that many times, until one candidate has a finite cost; every
     redraw's evaluations are counted. This suite's protocol choice (docs/fidelity.md §P9), the
-    same for every algorithm: ``initialisation.max_redraws`` in the config. With a
-    ``row_kernel`` and an algorithm's ``redraws``, the redraws after the first population
-    run in one compiled loop: the same populations, costs, counts and generator state.
+    same for every algorithm: ``initialisation.max_redraws`` in the config.
     """
     lower, upper = check_bounds(problem)
     state, X = algorithm.init(params, lower, upper, rng)
     fitness = counter.evaluate(problem, X)
-    redraws = getattr(algorithm, "redraws", None)
-    found = bool(np.isfinite(fitness).any())
-    done = None if found or redraws is None or row_kernel is None or max_redraws <= 0 else \
-        redraws(params, lower, upper, rng, row_kernel, max_redraws)
-    if done is not None:
-        # every redraw's costs checked and counted here; init draws the last again
-        costs, last, after = done
-        fitness = counter.count(problem, costs, len(costs))[len(costs) - len(last):]
-        state, X = algorithm.init(params, lower, upper, rng)
-        if not np.array_equal(X, last) or rng.bit_generator.state != after:
-            raise ValueError(f"algorithm {_name(algorithm)!r}: redraws drew otherwise than "
-                             "init (another population or number of draws); redraws must "
-                             "draw as init does")
-        return algorithm.tell(params, state, X, fitness)
-    for _ in range(0 if found else max_redraws):
+    for _ in range(0 if np.isfinite(fitness).any() else max_redraws):
         state, X = algorithm.init(params, lower, upper, rng)
         fitness = counter.evaluate(problem, X)
         if np.isfinite(fitness).any():
@@ -155,21 +140,8 @@ def check_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
-            rng: np.random.Generator, counter: Counter, row_kernel: Any = None) -> Any:
-    """Ask, evaluate and tell until the algorithm completes one more iteration.
-
-    With a ``row_kernel`` (the problem's ``row_kernel()``) and an algorithm ``sweep``, the
-    sweep may do the whole iteration, pricing one row at a time through that compiled cost
-    (an exact asynchronous update at zero discarded rows, ``algorithms/pso_kernel.py``);
-    every cost it returns is checked and counted here, as ``evaluate``'s are.
-    """
-    sweep = getattr(algorithm, "sweep", None)
-    if sweep is not None and row_kernel is not None:
-        done = sweep(params, state, rng, row_kernel)
-        if done is not None:
-            state, costs = done
-            counter.count(problem, costs, len(costs), copy=False)
-            return state
+            rng: np.random.Generator, counter: Counter) -> Any:
+    """Ask, evaluate and tell until the algorithm completes one more iteration."""
     target = state.iteration + 1
     while state.iteration < target:
         state, X = algorithm.ask(params, state, rng)
@@ -178,27 +150,24 @@ def iterate(algorithm: Algorithm, params: Any, state: Any, problem: Problem,
 
 
 def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
-        rng: np.random.Generator, max_redraws: int = 0, row_kernels: bool = False) -> RunResult:
+        rng: np.random.Generator, max_redraws: int = 0, fused: bool = True) -> RunResult:
     """One optimisation run; the best-so-far is recorded after every iteration.
 
-    ``row_kernels=True`` lets an algorithm with a ``sweep`` use the problem's compiled
-    one-row cost (``problem.row_kernel()``, where it has one): the same numbers, no rows
-    discarded (``evaluations_discarded`` is then 0 where speculation would discard). An
-    algorithm with ``sweeps`` then runs the iterations left in one compiled loop, the same
-    numbers and curve as one ``sweep`` per iteration.
+    With ``fused=True`` the iterations go through the fused loop registered for this
+    algorithm and the problem's kind (``uavbench.fused.FUSED``), where there is one: the
+    same numbers as the generic ask -> evaluate -> tell loop, every cost it returns checked
+    and counted here as ``evaluate``'s are. ``fused=False`` always takes the generic loop.
     """
     t0 = time.perf_counter()
     counter = Counter()
-    kernel_of = getattr(problem, "row_kernel", None) if row_kernels else None
-    row_kernel = kernel_of() if kernel_of is not None else None
-    state = start(algorithm, params, problem, rng, counter, max_redraws, row_kernel)
+    state = start(algorithm, params, problem, rng, counter, max_redraws)
     iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
         [algorithm.best(state)[1]]
-    sweeps = getattr(algorithm, "sweeps", None) if row_kernel is not None else None
+    loop = fused_loop(algorithm.name, problem) if fused else None
     while not _spent(budget, state.iteration, evaluations[-1]):
         left = _left(budget.iterations, state.iteration)
-        done = None if sweeps is None else sweeps(
-            params, state, rng, row_kernel, SWEEP_CHUNK if left is None else min(left, SWEEP_CHUNK),
+        done = None if loop is None else loop(
+            params, state, rng, problem, FUSED_CHUNK if left is None else min(left, FUSED_CHUNK),
             _left(budget.evaluations, evaluations[-1]))
         if done is not None and len(done[2]):
             # several iterations in one compiled loop: every cost checked and counted here,
@@ -209,7 +178,7 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
             evaluations.extend((evaluations[-1] + np.cumsum(rows)).tolist())
             bests.extend(np.asarray(after, dtype=np.float64).tolist())
             continue
-        state = iterate(algorithm, params, state, problem, rng, counter, row_kernel)
+        state = iterate(algorithm, params, state, problem, rng, counter)
         iterations.append(state.iteration)
         evaluations.append(counter.computed - state.discarded)
         bests.append(algorithm.best(state)[1])
@@ -242,7 +211,7 @@ def check_best(problem: Problem, best_x: np.ndarray, best_f: float) -> None:
                          f"{best_f!r} (the algorithm's best and its cost disagree)")
 
 
-SWEEP_CHUNK = 256  # iterations per ``sweeps`` call at most: its array of costs stays small
+FUSED_CHUNK = 256  # iterations per fused-loop call at most: its array of costs stays small
 
 
 def _left(limit: int | None, used: int) -> int | None:

@@ -129,10 +129,10 @@ def _fill_single(spec: dict, directory: Path) -> dict:
     params = algorithm.Params(**spec["params"])
     problem = cell_problem(spec)
     rng = run_rng(spec["seed"], spec["algorithm"], problem.name)
-    # row_kernels: SPSO's exact asynchronous best as one compiled particle loop where the
-    # problem has a one-row cost (no discarded rows; bit-identical to the speculative path)
+    # through the fused loop of (algorithm, problem kind) where one is registered: the
+    # generic loop's numbers (uavbench.fused)
     result = run(algorithm, params, problem, Budget(**spec["budget"]), rng,
-                 spec.get("max_redraws", 0), row_kernels=True)
+                 spec.get("max_redraws", 0))
     check_best(problem, result.best_x, result.best_f)  # what is stored costs what it says
     store.write_curve(directory / "curve.parquet", result.trace)
     terms = {f"term_{k}": float(np.asarray(v)[0])

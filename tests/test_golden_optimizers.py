@@ -25,6 +25,7 @@ import yaml
 from uavbench.algorithms import ALGORITHMS, build_params
 from uavbench.experiments.runner import Budget, run
 from uavbench.experiments.seeding import run_rng
+from uavbench.fused import FUSED
 from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
 
@@ -47,9 +48,9 @@ def _yaml(group: str, name: str) -> dict:
     return yaml.safe_load((configs_dir() / group / f"{name}.yaml").read_text())
 
 
-def fingerprint(key: str, where: str, row_kernels: bool = False) -> dict:
+def fingerprint(key: str, where: str, fused: bool = False) -> dict:
     """One short run of ``key`` on ``where``: the numbers the golden file pins (with
-    ``row_kernels``: through the algorithm's compiled sweep, where it has one)."""
+    ``fused``: through the fused loop of (algorithm, problem kind), where there is one)."""
     name, extra = VARIANTS.get(key, (key, {}))
     fields = {"population_size": 120, **extra}
     if "iterations" in ALGORITHMS[name].Params.__dataclass_fields__:
@@ -61,7 +62,7 @@ def fingerprint(key: str, where: str, row_kernels: bool = False) -> dict:
         problem_fields = {**_yaml("problem", where), "data_dir": None}
         problem = build_problem(problem_fields, _yaml("algorithm", name).get("encoding"))
     result = run(ALGORITHMS[name], params, problem, Budget(iterations=6),
-                 run_rng(0, name, problem.name), max_redraws=1000, row_kernels=row_kernels)
+                 run_rng(0, name, problem.name), max_redraws=1000, fused=fused)
     x = np.ascontiguousarray(result.best_x, dtype="<f8")
     return {"best_f": repr(result.best_f), "best_x_sha256": hashlib.sha256(x.tobytes()).hexdigest(),
             "evaluations": result.evaluations, "discarded": result.evaluations_discarded}
@@ -82,16 +83,17 @@ def test_numbers_match_the_golden_file(golden, key, where):
     assert fingerprint(key, where) == golden[f"{key}/{where}"]
 
 
-SWEPT = [(key, "e1") for key in [*sorted(ALGORITHMS), *VARIANTS]
-         if ALGORITHMS[VARIANTS.get(key, (key,))[0]].sweep is not None]
+FUSED_CASES = [(key, "e1") for key in [*sorted(ALGORITHMS), *VARIANTS]
+               if (VARIANTS.get(key, (key,))[0], "terrain") in FUSED]
 
 
-@pytest.mark.parametrize(("key", "where"), SWEPT)
-def test_compiled_sweeps_give_the_golden_numbers(golden, key, where):
-    """The stores' path (``row_kernels=True``: each algorithm's compiled sweep on the terrain
-    problem) gives the same numbers as ask/tell, with no row discarded."""
+@pytest.mark.kernels
+@pytest.mark.parametrize(("key", "where"), FUSED_CASES)
+def test_fused_loops_give_the_golden_numbers(golden, key, where):
+    """The stores' path (each fused loop of uavbench.fused on the terrain problem) gives
+    the same numbers as ask/tell, with no row discarded."""
     pinned = golden[f"{key}/{where}"]
-    assert fingerprint(key, where, row_kernels=True) == {**pinned, "discarded": 0}
+    assert fingerprint(key, where, fused=True) == {**pinned, "discarded": 0}
 
 
 def test_every_golden_entry_is_a_registry_key():

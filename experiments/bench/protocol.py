@@ -6,12 +6,14 @@ Prints, in one process and one session, with the machine and the package version
    same objective and budget, one path per call as mealpy evaluates: wall-time ratio and
    the final costs of both;
 2. the same against pyswarms' GlobalBestPSO with its swarm-at-once objective;
-3. evaluations per second of every registered algorithm as the stores run it (its
-   iterations in one compiled loop where it has one) and asked and told, and the share of
-   the wall time spent in the cost (the rest is the optimizer's own work);
+3. evaluations per second of every registered algorithm as the stores run it (through its
+   fused loop where ``uavbench.fused`` has one) and asked and told, and the share of the
+   wall time spent in the cost (the rest is the optimizer's own work);
 4. how the cost grows with the work: K waypoints, threats, swarm size;
 5. peak resident memory of one run (a fresh process), and with ``--protocol`` the wall
-   time and peak memory of the full ``table2`` protocol (8 x 4 x 50 runs) on this machine.
+   time and peak memory of the full ``table2`` protocol (8 x 4 x 50 runs) on this machine;
+   with ``--baseline PYTHON`` too, the same protocol run by another install's interpreter
+   (another checkout in its own virtual environment), in turn with this one.
 
 Timings are ratios against a baseline measured in the same process, never assertions.
 The peers come from ``pip install -e ".[bench]"`` (mealpy pins numpy <= 1.26: use a
@@ -21,7 +23,6 @@ separate virtual environment for it).
 from __future__ import annotations
 
 import argparse
-import functools
 import os
 import platform
 import re
@@ -36,11 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
-from uavbench.algorithms import ALGORITHMS, pcg_blocks
-from uavbench.algorithms.uniform import uniform, words_between
+from uavbench.algorithms import ALGORITHMS
 from uavbench.checks import ArgumentParser
 from uavbench.experiments.runner import Budget, run
 from uavbench.experiments.seeding import run_rng
+from uavbench.fused import fused_loop
 from uavbench.problems import build_problem
 from uavbench.problems.terrain.scenario import read_config
 
@@ -54,6 +55,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--iterations", type=int, default=150)
     parser.add_argument("--protocol", action="store_true", help="also time the table2 protocol")
     parser.add_argument("--skip-peers", action="store_true")
+    parser.add_argument("--baseline", default=None, metavar="PYTHON",
+                        help="with --protocol: also time it with another install's python")
     parser.add_argument("--pool", action="store_true",
                         help="also time 384 short runs with n_jobs = 1 and 2")
     args = parser.parse_args(argv)
@@ -70,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.pool:
         pool()
     if args.protocol:
-        protocol(args.data_dir)
+        protocol(args.data_dir, args.baseline)
 
 
 # ---- setup -------------------------------------------------------------------------------
@@ -105,10 +108,8 @@ def machine() -> str:
             versions.append(f"{package} {metadata.version(package)}")
         except metadata.PackageNotFoundError:
             versions.append(f"{package} absent")
-    fill = f"{pcg_blocks.NAMES[pcg_blocks.CHOICE]} (pcg_blocks.choice)"
     return (f"machine: {cpu}, {cores} cores, Python {platform.python_version()}, "
-            f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}"
-            f"\nuniform fill: {fill}")
+            f"{platform.system()} {platform.machine()}\nversions: {', '.join(versions)}")
 
 
 def timed(fn, *args):
@@ -184,47 +185,6 @@ class _Recorded:
         return self.problem.evaluate(X)
 
 
-def draw_time(words: int = 30_000) -> float:
-    """Seconds per 64-bit output of this suite's compiled PCG64 stream (``uniform``): the
-    best of 7 rounds of 30,000 doubles."""
-    rng = np.random.default_rng(0)
-    uniform(rng, words)  # compiled
-    best = np.inf
-    for _ in range(7):
-        t0 = time.perf_counter()
-        for _ in range(20):
-            uniform(rng, words)
-        best = min(best, (time.perf_counter() - t0) / (20 * words))
-    return best
-
-
-def clock_hz(steps: int = 20_000_000) -> float:
-    """The core's clock as a dependent chain of 64-bit multiply-adds runs it: each step waits
-    for the last (3 cycles a multiply and 1 an add on the x86-64 cores of this decade), so
-    it counts cycles whatever else shares the core. The best of 5 timings."""
-    chain = _multiply_chain()
-    chain(10, np.uint64(3))  # compiled
-    best = np.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        chain(steps, np.uint64(3))
-        best = min(best, time.perf_counter() - t0)
-    return 4 * steps / best
-
-
-@functools.lru_cache(maxsize=1)
-def _multiply_chain():
-    from uavbench.jit import njit  # numba: only the bench compiles it
-
-    @njit
-    def chain(steps: int, x: np.uint64) -> np.uint64:
-        for i in range(steps):  # x <- x c + i: the product must be done before the add
-            x = x * np.uint64(0x9E3779B97F4A7C15) + np.uint64(i)
-        return x
-
-    return chain
-
-
 def cost_alone(problem, swarms: list[np.ndarray], evaluations: int) -> float:
     """Seconds to price a run's rows again through ``problem.evaluate``, in the run's order,
     scaled to its counted evaluations (speculation's discarded rows are priced too, then
@@ -240,64 +200,44 @@ REPEATS = 5  # timed runs and replays per algorithm, in turn: the best of each (
 
 
 def registry(problem, budget: Budget, data_dir: str | None) -> None:
-    print("3. every registered algorithm as the stores run it (compiled loops on) against the same"
+    print("3. every registered algorithm as the stores run it (fused loops on) against the same"
           f" run asked and told;\n  best of {REPEATS} rounds of the two runs and the replay, after"
           " a 2-iteration warm-up run")
-    per_word, rows = draw_time(), []
-    print(f"  {'algorithm':24s} {'wall ms':>8s} {'ask/tell':>9s} {'ratio':>6s} {'evals':>7s} "
-          f"{'evals/s':>9s} {'in cost':>8s} {'draws':>6s} {'ceiling':>8s} {'discarded':>10s} "
-          f"{'ask/tell':>9s} {'final cost':>11s}")
+    print(f"  {'algorithm':24s} {'fused':>6s} {'wall ms':>8s} {'ask/tell':>9s} {'ratio':>6s} "
+          f"{'evals':>7s} {'evals/s':>9s} {'in cost':>8s} {'discarded':>10s} {'ask/tell':>9s} "
+          f"{'final cost':>11s}")
     for key, algorithm in ALGORITHMS.items():
         encoding = "spherical" if key == "spso" else "cartesian"
         target = problem if encoding == problem.encoding.name else \
             build_problem({**_fields(problem, data_dir), "encoding": encoding})
         params, rng = algorithm.Params(), partial(run_rng, 0, key, problem.name)
-        run(algorithm, params, target, Budget(iterations=2), rng(), 1000, True)
+        run(algorithm, params, target, Budget(iterations=2), rng(), 1000)  # compile
         # the same run asked and told, its swarms recorded, to price them again alone
-        recorded, generator = _Recorded(target), rng()
-        before = generator.bit_generator.state
-        told = run(algorithm, params, recorded, budget, generator, 1000)
-        words = words_between(before, generator.bit_generator.state)  # the run's draws
+        recorded = _Recorded(target)
+        told = run(algorithm, params, recorded, budget, rng(), 1000, fused=False)
         walls, alones = {True: [], False: []}, []
         for _ in range(REPEATS):  # the run, asked and told, its rows alone: in turn, each round
-            for sweeps in (True, False):
-                result, wall = timed(run, algorithm, params, target, budget, rng(), 1000,
-                                     sweeps)
-                walls[sweeps].append(wall)
-                if sweeps:
-                    swept = result
-            alones.append(cost_alone(target, recorded.swarms, swept.evaluations))
+            for fused in (True, False):
+                result, wall = timed(run, algorithm, params, target, budget, rng(), 1000, fused)
+                walls[fused].append(wall)
+                if fused:
+                    stored = result
+            alones.append(cost_alone(target, recorded.swarms, stored.evaluations))
         wall, told_wall, alone = min(walls[True]), min(walls[False]), min(alones)
-        same = swept.best_f == told.best_f and np.array_equal(swept.best_x, told.best_x)
-        rows.append((algorithm.label, wall, told_wall, swept, told, alone, words, same))
-        per_word = min(per_word, draw_time())  # the VM's speed moves: its best moment
-    fill = pcg_blocks.NAMES[pcg_blocks.CHOICE]
-    for label, wall, told_wall, swept, told, alone, words, same in rows:
-        drawing = words * per_word
-        print(f"  {label:24s} {wall * 1e3:8.1f} {told_wall * 1e3:9.1f} {told_wall / wall:6.2f} "
-              f"{swept.evaluations:7d} {swept.evaluations / wall:9.0f} {alone / wall:8.0%} "
-              f"{drawing / wall:6.0%} {alone / (alone + drawing):8.0%} "
-              f"{swept.evaluations_discarded:10d} {told.evaluations_discarded:9d} "
-              f"{swept.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
-    print("  ask/tell: the same run without the compiled loops (every algorithm runs its"
-          " iterations\n  in one compiled loop, its sweeps: algorithms/*_kernel.py);"
-          " ratio = ask/tell wall / wall. in cost: the run's\n  evaluations priced again"
-          " alone, in order, through the problem (kernel.cost_swarm), as a share of the\n"
-          "  wall time; the rest is the optimizer's own work. draws: the run's random numbers"
-          f" (64-bit PCG64\n  outputs, counted from the generator's states) at {per_word * 1e9:.2f}"
-          " ns each, the best of this process's\n  compiled uniform stream"
-          f" (algorithms/uniform.py, {fill}; a normal or an integer costs more), as a"
-          " share of\n"
-          "  the wall time; ceiling: the in cost share if the optimizer did nothing but draw"
-          " them,\n  cost / (cost + draws): numbers pinned to numpy's stream cannot go above it."
-          "\n  discarded: rows moved"
-          " speculatively and thrown away unseen (SPSO's and DE's exact asynchronous\n  updates"
-          " speculate when asked and told). A run that differs from ask/tell's is flagged.")
-    hz = clock_hz()
-    print(f"  the fill's best, {per_word * 1e9:.2f} ns a double, is {per_word * hz:.1f} cycles of"
-          f" the {hz / 1e9:.2f} GHz that a dependent\n  multiply-add chain shows (4 cycles a"
-          " step): more cycles than in a quiet spell mean that\n  something else shares the"
-          " core's multiplier, not a slower clock.\n")
+        same = stored.best_f == told.best_f and np.array_equal(stored.best_x, told.best_x)
+        has_loop = "yes" if fused_loop(key, target) is not None else "no"
+        print(f"  {algorithm.label:24s} {has_loop:>6s} {wall * 1e3:8.1f} {told_wall * 1e3:9.1f} "
+              f"{told_wall / wall:6.2f} {stored.evaluations:7d} {stored.evaluations / wall:9.0f} "
+              f"{alone / wall:8.0%} {stored.evaluations_discarded:10d} "
+              f"{told.evaluations_discarded:9d} "
+              f"{stored.best_f:11.2f}{'' if same else '  DIFFERENT from ask/tell'}")
+    print("  fused: whether uavbench.fused has a loop for it on this problem; ask/tell: the same"
+          " run\n  through the generic loop; ratio = ask/tell wall / wall. in cost: the run's"
+          " evaluations priced\n  again alone, in order, through the problem's evaluate, as a"
+          " share of the wall time; the rest\n  is the optimizer's own work. discarded: rows"
+          " evaluated speculatively and thrown away unseen\n  (the exact asynchronous updates"
+          " of SPSO and DE speculate in the generic loop). A run that\n  differs from"
+          " ask/tell's is flagged.\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
@@ -448,16 +388,27 @@ def sweep_phases(line: str) -> tuple[float, float, float] | None:
     return None if found is None else (float(found[1]), float(found[2]), float(found[3]))
 
 
-def protocol(data_dir: str | None) -> None:
+def protocol(data_dir: str | None, baseline: str | None = None) -> None:
+    """The table2 protocol through this install, and with ``baseline`` (another install's
+    python) through that one too, in turn: the walls side by side on one machine."""
+    interpreters = [("this install", sys.executable)]
+    if baseline:
+        interpreters.insert(0, ("baseline " + baseline, baseline))
+    for label, python in interpreters:
+        print(f"   {label}:")
+        protocol_once(python, data_dir)
+
+
+def protocol_once(python: str, data_dir: str | None) -> None:
     import pandas as pd
 
     with tempfile.TemporaryDirectory() as tmp:
-        args = [sys.executable, "-m", "uavbench.experiments.sweep", "experiment=table2",
+        args = [python, "-m", "uavbench.experiments.sweep", "experiment=table2",
                 f"results_dir={tmp}", "progress=false", f"n_jobs={PROTOCOL_JOBS}"]
         if data_dir:
             args.append(f"data_dir={data_dir}")
         t0 = time.perf_counter()
-        out = subprocess.run(args, cwd=ROOT, check=True, capture_output=True, text=True).stdout
+        out = subprocess.run(args, cwd=tmp, check=True, capture_output=True, text=True).stdout
         wall = time.perf_counter() - t0
         runs = pd.read_parquet(Path(tmp) / "table2" / "runs.parquet")
     last = out.strip().splitlines()[-1]

@@ -1,0 +1,152 @@
+"""PSO's iterations on the terrain problem, compiled with its cost (``fused.FUSED``).
+
+The synchronous update (eqs. 15-19 as matrix equations: PSO) and the asynchronous global
+best of the SPSO code (SPSO_MAIN.m: particle i moves with the best left by particles
+0..i-1, is priced at once, then updates its personal best and the global best, both strict
+"<"). Each particle is priced exactly once through the terrain problem's compiled one-row
+cost (``problems.terrain.kernel.price_rows``), so the asynchronous update discards no row,
+where the generic loop prices a tail of the swarm speculatively.
+
+The numbers are the generic loop's (``algorithms/pso.py``): R1 then R2 drawn as
+``pso.draw_pair`` draws them (numba's ``Generator.random``, numpy's stream; the self-check
+of ``uavbench.numerics`` guards it), the move's float operations in numpy's order
+(``c1 * R1 * (Xp - X)`` is ``(c1 R1)(Xp - X)``; the clips are ``np.minimum(np.maximum(..))``,
+signed zeros and NaN included), and each row's cost is the one ``evaluate`` gives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from uavbench.algorithms.base import evolve
+from uavbench.fused import Iterations, iterations_left
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
+
+
+@njit(cache=False)
+def _clip(x, lo, hi):
+    """np.minimum(np.maximum(x, lo), hi) for one float: NaN propagates, a tie keeps the bound."""
+    y = x if (x != x) | (lo < x) else lo
+    return y if (y != y) | (y < hi) else hi
+
+
+@njit(cache=False)
+def _move(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i):
+    """Particle i's move in place, eqs. (15)-(18); False if a coordinate is not finite."""
+    finite = True
+    for d in range(X.shape[1]):
+        xi = X[i, d]
+        # velocity update, eq. (15): ((w v + (c1 r1)(xp - x)) + (c2 r2)(g - x))
+        v = w * V[i, d] + (c1 * R1[i, d]) * (Xp[i, d] - xi) + (c2 * R2[i, d]) * (attractor[d] - xi)
+        # velocity clamp, eq. (16)
+        v = _clip(v, -vmax[d], vmax[d])
+        # position update, eq. (17); bounds, eq. (18) ("mirror": negate v when outside)
+        xn = xi + v
+        if mirror and (xn < lower[d] or xn > upper[d]):
+            v = -v
+        xn = _clip(xn, lower[d], upper[d])
+        V[i, d], X[i, d] = v, xn
+        finite = finite and np.isfinite(xn)
+    return finite
+
+
+@njit(cache=False)
+def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, mirror, rng,
+              iterations, kernel):
+    """``iterations`` synchronous iterations in place: (done, finite, w, costs, bests)."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    n, dim = X.shape
+    x, y, z, out, work = block_scratch(dim)
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    for t in range(iterations):
+        # this iteration's randoms, R1 then R2 (eq. 15), as pso.draw_pair draws them
+        R = rng.random((2, n, dim))
+        finite = True
+        for i in range(n):
+            finite = _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
+                           mirror, i) and finite
+        if not finite:  # the problem refuses a non-finite candidate before pricing any
+            return t, False, w, costs[:t], bests[:t]
+        for b in range(0, n, BLOCK):
+            m = min(BLOCK, n - b)
+            price_rows(X[b:b + m], costs[t, b:b + m], x[:m], y[:m], z[:m], out[:m], work,
+                       spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant,
+                       H, threats, zmin, zmax, cp)
+        # personal bests, eq. (19), strict "<"
+        for i in range(n):
+            if costs[t, i] < Jp[i]:
+                Jp[i] = costs[t, i]
+                Xp[i, :] = X[i, :]
+        # global best, eqs. (11a), (12): the first row of least cost; it is the attractor
+        first = np.argmin(Jp)
+        bests[t] = Jp[first]
+        attractor[:] = Xp[first, :]
+        # inertia damping once per iteration
+        w = w * damping
+    return iterations, True, w, costs, bests
+
+
+@njit(cache=False)
+def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower, upper,
+               mirror, rng, iterations, kernel):
+    """``iterations`` asynchronous iterations in place: (done, finite, best_f, w, costs,
+    bests); ``attractor`` is the global best X_G throughout."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    n, dim = X.shape
+    x, y, z, out, work = block_scratch(dim)
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    for t in range(iterations):
+        # this iteration's randoms, R1 then R2 (eq. 15), drawn once before the turns
+        R = rng.random((2, n, dim))
+        for i in range(n):  # the particles' turns, in order
+            if not _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
+                         mirror, i):
+                return t, False, best_f, w, costs[:t], bests[:t]
+            price_rows(X[i:i + 1], costs[t, i:i + 1], x[:1], y[:1], z[:1], out[:1], work,
+                       spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant,
+                       H, threats, zmin, zmax, cp)
+            f = costs[t, i]
+            # personal best, eq. (19); then the global best, both strict "<"
+            if f < Jp[i]:
+                Jp[i] = f
+                Xp[i, :] = X[i, :]
+            if f < best_f:
+                best_f = f
+                attractor[:] = Xp[i, :]
+        bests[t] = best_f
+        # inertia damping once per iteration
+        w = w * damping
+    return iterations, True, best_f, w, costs, bests
+
+
+def pso_iterations(params, state, rng: np.random.Generator, problem, iterations: int | None,
+                   evaluations: int | None) -> Iterations | None:
+    """The fused loop of PSO and SPSO (``algorithms/pso.py``'s update) on a terrain problem;
+    None before the first ``tell``, mid-iteration or with the numpy cost backend."""
+    n = state.X.shape[0]
+    count = iterations_left(iterations, evaluations, n)
+    if not state.initialised or state.cursor != 0 or count < 1 or \
+            getattr(problem, "backend", None) != "numba":
+        return None
+    kernel = problem.row_kernel()[1]
+    X, V, Xp, Jp = (np.array(a, dtype=np.float64, order="C") for a in
+                    (state.X, state.V, state.Xp, state.Jp))
+    attractor = np.array(state.attractor, dtype=np.float64)
+    common = (float(params.inertia_damping), float(params.cognitive), float(params.social),
+              np.ascontiguousarray(state.vmax), np.ascontiguousarray(state.lower),
+              np.ascontiguousarray(state.upper), params.boundary == "mirror", rng, count, kernel)
+    if params.gbest_update == "synchronous":
+        done, finite, w, costs, bests = _sync_run(X, V, Xp, Jp, attractor, float(state.w),
+                                                  *common)
+        best_f = float(bests[-1]) if done else float(state.best_f)
+    else:
+        done, finite, best_f, w, costs, bests = _async_run(
+            X, V, Xp, Jp, attractor, float(state.best_f), float(state.w), *common)
+    if not finite:
+        raise ValueError(f"problem {problem.name!r}: X holds non-finite values (NaN or inf)")
+    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=attractor.copy(), best_f=float(best_f),
+                   attractor=attractor, w=w, iteration=state.iteration + done, pending_V=None)
+    return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
