@@ -38,8 +38,6 @@ VERBS: dict[str, tuple[str, str]] = {
                        "distance of a flown log to the planned path"),
     "bench": ("uavbench.experiments.bench.protocol", "speed, side by side, as ratios"),
     "bench-cost": ("uavbench.experiments.bench.cost", "the cost kernel's throughput"),
-    "bench-profile": ("uavbench.experiments.bench.profile",
-                      "where a run's time goes, by compiled function (Linux perf)"),
 }
 SUBCOMMAND_VERBS = ("evaluate", "download")  # verbs that are subcommands of their module
 

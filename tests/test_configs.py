@@ -13,7 +13,7 @@ from omegaconf import OmegaConf
 
 from uavbench.algorithms import ALGORITHMS
 from uavbench.algorithms.plugins import register_configs
-from uavbench.experiments.grid import check_grid
+from uavbench.experiments.grid import check_grid, expand_seeds
 from uavbench.experiments.sensitivity import variants as sensitivity_variants
 from uavbench.experiments.sweep import plan, run_specs
 from uavbench.paths import configs_dir
@@ -71,8 +71,13 @@ def test_every_experiment_composes_and_plans(experiment):
     if "sensitivity" in raw:  # a sample design: one variant per point (experiments.sensitivity)
         variants = set(sensitivity_variants(cfg, sweep["algorithms"]))
     assert {s["variant"] for s in specs} == variants   # the experiment's own, nothing merged in
+    # every cell of the grid once per seed the experiment names: no cell or seed lost or doubled
+    seeds = expand_seeds(sweep["seeds"])
+    grid = {(s["algorithm"], s["problem"], s["variant"], s["seed"]) for s in specs}
+    assert len(grid) == len(specs)
+    assert {s["seed"] for s in specs} == set(seeds)
     cells = len(sweep["algorithms"]) * len(sweep["problems"]) * len(variants)
-    assert len(specs) == cells * len({s["seed"] for s in specs})
+    assert len(specs) == cells * len(seeds)
 
 
 def test_the_slurm_launcher_composes():
