@@ -25,7 +25,7 @@ BACKENDS = ("numba", "numpy")
 class TerrainProblem:
     """Minimise a path's cost over a DEM (docs/fidelity.md §P); see ``make_problem`` for configs."""
 
-    kind = "terrain"  # its PROBLEM_KINDS key: the fused loops of uavbench.fused look it up
+    kind = "terrain"  # its key in problems.PROBLEMS: uavbench.fused looks its loops up by it
 
     def __init__(self, scenario: Scenario, dem: np.ndarray, cost: str = "spso",
                  encoding: str = "cartesian", backend: str = "numba", waypoints: int = 10,
