@@ -1,0 +1,95 @@
+"""The off switch and the self-check of compiled draws (``uavbench.numerics``), and the
+fused-loop table's guards (``uavbench.fused``)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from uavbench.algorithms import ALGORITHMS
+from uavbench.experiments.runner import Budget, run
+from uavbench.fused import FUSED, fused_loop, iterations_left, register
+from uavbench.numerics import draws
+from uavbench.problems import Sphere, build_problem
+from uavbench.problems.terrain.scenario import read_config
+
+
+@pytest.fixture
+def fresh_check(monkeypatch):
+    """The self-check's verdict forgotten (it is kept once per process)."""
+    monkeypatch.setattr(draws, "_AGREE", [])
+
+
+def _e1(**extra):
+    return build_problem({**read_config("e1"), "data_dir": None, **extra})
+
+
+def test_compiled_draws_are_numpys_here(fresh_check):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no mismatch warning on a sound install
+        assert draws.draws_agree()
+
+
+def test_a_mismatch_warns_once_and_turns_the_fused_loops_off(fresh_check, monkeypatch):
+    def wrong(rng):  # a future numba whose draws are not numpy's
+        block = draws.numpy_draws(rng)
+        return (block[0] + 1e-16, *block[1:])
+
+    monkeypatch.setattr(draws, "compiled_draws", wrong)
+    problem = _e1()
+    with pytest.warns(RuntimeWarning, match="not numpy's") as caught:
+        assert fused_loop("pso", problem) is None
+        assert fused_loop("spso", problem) is None
+    assert len(caught) == 1  # one line, once per process
+
+
+def test_a_failing_compile_is_a_mismatch_not_a_crash(fresh_check, monkeypatch):
+    def broken(rng):
+        raise TypeError("cannot type Generator")
+
+    monkeypatch.setattr(draws, "compiled_draws", broken)
+    with pytest.warns(RuntimeWarning, match="TypeError"):
+        assert not draws.draws_agree()
+
+
+@pytest.mark.parametrize("value", ["off", "OFF", "0", "false", "no"])
+def test_the_off_switch_turns_the_fused_loops_off(monkeypatch, value):
+    monkeypatch.setenv("UAVBENCH_KERNELS", value)
+    assert not draws.kernels_enabled()
+    assert fused_loop("pso", _e1(backend="numba")) is None
+
+
+def test_the_table_is_keyed_by_the_problems_kind():
+    assert ("pso", "terrain") in FUSED
+    assert fused_loop("pso", Sphere(dim=3)) is None  # no loop for the sphere kind
+    assert fused_loop("fwlpso", _e1()) is None  # no loop for this algorithm
+
+
+def test_a_plugin_kind_registers_its_own_loop(monkeypatch):
+    class Toy(Sphere):
+        kind = "toy"
+
+    calls = []
+
+    def loop(params, state, rng, problem, iterations, evaluations):
+        calls.append(iterations)
+        return None  # declines: the runner asks and tells
+
+    monkeypatch.setitem(FUSED, ("pso", "toy"), loop)
+    register("pso", "toy", loop)
+    pso = ALGORITHMS["pso"]
+    params = pso.Params(population_size=10)
+    told = run(pso, params, Toy(dim=3), Budget(iterations=3), np.random.default_rng(1),
+               fused=False)
+    looped = run(pso, params, Toy(dim=3), Budget(iterations=3), np.random.default_rng(1))
+    assert calls == [3, 2, 1]  # consulted before each iteration, and declined
+    assert looped.best_f == told.best_f
+
+
+def test_iterations_left_stops_at_the_iteration_that_reaches_the_evaluations():
+    assert iterations_left(5, None, 10) == 5
+    assert iterations_left(None, 25, 10) == 3
+    assert iterations_left(2, 25, 10) == 2
+    assert iterations_left(None, None, 10) == 0
