@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm, Sweeps, box_redraws, evolve
+from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 OWNER = "jso"
@@ -131,24 +131,4 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                                  iterations=params.iterations)
 
 
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``tell(ask(...))`` repeated in one compiled loop (``shade.sweeps``, jSO's schedules)."""
-    schedule = shade.Schedule(jso=True, p_max=params.p_max, p_min=params.p_min,
-                              decreasing=params.p_direction == "decreasing",
-                              cr_floors=CR_FLOORS, f_cap=F_CAP, fw_stages=FW_STAGES,
-                              fw_late=FW_LATE)
-    return shade.sweeps(state, rng, row_kernel, iterations, evaluations, schedule,
-                        n_min=params.min_population_size, archive_rate=params.archive_rate,
-                        averaged=True, fixed_last=True, max_evaluations=params.max_evaluations,
-                        horizon=params.iterations)
-
-
-def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
-    """``init``'s draws for ``box_redraws``: N_init positions, nothing else."""
-    return initial_size(params, dim), 0, 0
-
-
-ALGORITHM = Algorithm(name="jso", label="jSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweeps=sweeps, redraws=box_redraws(initial_draws))
+ALGORITHM = Algorithm(name="jso", label="jSO", Params=Params, init=init, ask=ask, tell=tell)

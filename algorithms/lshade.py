@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavbench.algorithms import shade
-from uavbench.algorithms.base import Algorithm, Sweeps, box_redraws, evolve
+from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_positive_int, check_range
 
 OWNER = "lshade"
@@ -81,22 +81,5 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                                  iterations=params.iterations)
 
 
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``tell(ask(...))`` repeated in one compiled loop (``shade.sweeps``, a fixed p)."""
-    return shade.sweeps(state, rng, row_kernel, iterations, evaluations,
-                        shade.Schedule(jso=False, p_best=params.p_best),
-                        n_min=params.min_population_size, archive_rate=params.archive_rate,
-                        averaged=False, fixed_last=False,
-                        max_evaluations=params.max_evaluations, horizon=params.iterations)
-
-
-def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
-    """``init``'s draws for ``box_redraws``: N_init positions, nothing else."""
-    return initial_size(params, dim), 0, 0
-
-
 ALGORITHM = Algorithm(name="lshade", label="L-SHADE", Params=Params, init=init, ask=ask,
-                      tell=tell, sweeps=sweeps,
-                      redraws=box_redraws(initial_draws))
+                      tell=tell)

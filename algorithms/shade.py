@@ -22,11 +22,6 @@ budget is in iterations, the larger of the two when both are (the runner stops a
 first one hit). Infinite costs (+inf: an infeasible path) are ordinary values here: sorts
 are stable, ``f(u) <= f(x)`` lets a trial replace an equally infeasible parent, and an
 improvement from +inf to a finite cost weighs more than any finite one (``improvement_weights``).
-
-Speed: the sampling, the trial vectors and the tell run as compiled passes
-(``algorithms/shade_kernel.py``) on the same numpy draws, made here in the same order; the
-readable numpy versions stay beside them as ``*_reference`` and are tested bit for bit
-against them (``tests/test_shade_kernel.py``).
 """
 
 from __future__ import annotations
@@ -36,20 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavbench.algorithms import shade_kernel
-from uavbench.algorithms.base import (
-    StateBase,
-    Sweeps,
-    as_bounds,
-    evolve,
-    first_best,
-    iterations_left,
-    stable_order,
-    uniform_in_box,
-)
+from uavbench.algorithms.base import StateBase, as_bounds, evolve, stable_order, uniform_in_box
 from uavbench.algorithms.de import binomial_mask
-from uavbench.algorithms.normal import compiled, normal, standard_cauchy
-from uavbench.algorithms.uniform import integers, stream, uniform
 from uavbench.checks import check_positive_int
 
 SCALE_SPREAD = 0.1     # SHADE: F_i = randc(M_F,r, 0.1), a Cauchy of scale 0.1
@@ -114,32 +97,16 @@ def linear_size(n_init: int, n_min: int, spent: float) -> int:
 
 def draw_slots(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
     """r_i uniform in {0..size-1}: the memory entry each individual samples from (SHADE)."""
-    return integers(rng, size, n)
+    return rng.integers(0, size, size=n)
 
 
 def sample_cr(rng: np.random.Generator, mean: np.ndarray, terminal: np.ndarray) -> np.ndarray:
-    """``sample_cr_reference``, the clip and the terminal entries in one compiled pass."""
-    return shade_kernel.cross_rates(normal(rng, mean, CROSS_SPREAD), terminal)
-
-
-def sample_cr_reference(rng: np.random.Generator, mean: np.ndarray,
-                        terminal: np.ndarray) -> np.ndarray:
     """SHADE: CR_i = randn(M_CR,r, 0.1) clipped to [0, 1]; 0 where M_CR,r is terminal (L-SHADE)."""
     cr = np.clip(rng.normal(mean, CROSS_SPREAD), 0.0, 1.0)
     return np.where(terminal, 0.0, cr)
 
 
 def sample_f(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
-    """``sample_f_reference`` with each round of draws placed by one compiled pass
-    (``shade_kernel.place_scales``): the same draws, of the same sizes, in the same order."""
-    F, redo = shade_kernel.scales(mean, standard_cauchy(rng, mean.shape), SCALE_SPREAD)
-    while redo.size:  # only the few non-positive draws, redrawn together
-        redo = shade_kernel.place_scales(F, mean, redo, standard_cauchy(rng, redo.size),
-                                         SCALE_SPREAD)
-    return F
-
-
-def sample_f_reference(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray:
     """SHADE: F_i = randc(M_F,r, 0.1); redrawn while F_i <= 0, truncated to 1 if F_i > 1."""
     F = mean + SCALE_SPREAD * rng.standard_cauchy(mean.shape)
     bad = F <= 0.0
@@ -150,27 +117,10 @@ def sample_f_reference(rng: np.random.Generator, mean: np.ndarray) -> np.ndarray
 
 
 def sample_parameters(rng: np.random.Generator, state: State) -> tuple[np.ndarray, np.ndarray]:
-    """``sample_parameters_reference`` in one compiled pass (``shade_kernel.sample_kernel``),
-    its draws made there on the generator's own words: the same numbers and state; numpy's
-    draws (``draw_slots``, ``sample_cr``, ``sample_f``) where that cannot be done."""
-    found = stream(rng) if compiled() else None
-    if found is None:
-        return _sampled(rng, state, sample_cr, sample_f)
-    return shade_kernel.sample_kernel(*found, state.memory_f, state.memory_cr,
-                                      state.cr_terminal, state.X.shape[0], SCALE_SPREAD,
-                                      CROSS_SPREAD)
-
-
-def sample_parameters_reference(rng: np.random.Generator,
-                                state: State) -> tuple[np.ndarray, np.ndarray]:
     """SHADE: a random memory entry r_i per individual, then CR_i and F_i from it: (F, CR)."""
-    return _sampled(rng, state, sample_cr_reference, sample_f_reference)
-
-
-def _sampled(rng, state, cross, scale) -> tuple[np.ndarray, np.ndarray]:
     slots = draw_slots(rng, state.X.shape[0], state.memory_f.shape[0])
-    CR = cross(rng, state.memory_cr[slots], state.cr_terminal[slots])
-    return scale(rng, state.memory_f[slots]), CR
+    CR = sample_cr(rng, state.memory_cr[slots], state.cr_terminal[slots])
+    return sample_f(rng, state.memory_f[slots]), CR
 
 
 # ---- mutation, repair, crossover (current-to-pbest/1/bin) -------------------------------------
@@ -186,36 +136,23 @@ def shift_past(r: np.ndarray, taken: np.ndarray) -> np.ndarray:
 
 def draw_donors(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np.ndarray,
                                                                            np.ndarray]:
-    """SHADE: r1 from P \\ {i}; r2 from P u A \\ {i, r1} (index >= n: the archive)."""
-    draw1, draw2 = donor_draws(rng, n, archive_size)
+    """SHADE: r1 from P \\ {i}; r2 from P u A \\ {i, r1} (index >= n: the archive).
+
+    Each is drawn uniform over the n - 1 and n + |A| - 2 candidates left, then shifted past
+    the taken indices (``shift_past``)."""
+    draw1 = rng.integers(0, n - 1, size=n)
+    draw2 = rng.integers(0, n + archive_size - 2, size=n)
     i = np.arange(n)[:, None]
     r1 = shift_past(draw1, i)
     return r1, shift_past(draw2, np.column_stack([i, r1]))
 
 
-def donor_draws(rng: np.random.Generator, n: int, archive_size: int) -> tuple[np.ndarray,
-                                                                           np.ndarray]:
-    """The donors' raw draws: uniform over the n - 1 and n + |A| - 2 candidates left."""
-    return integers(rng, n - 1, n), integers(rng, n + archive_size - 2, n)
-
-
-def pbest_draws(rng: np.random.Generator, fitness: np.ndarray,
-                p: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The stable order of the costs, U[0,1) per individual and the count round(N p) (>= 2)."""
-    n = fitness.shape[0]
-    count = np.maximum(2, np.floor(n * np.asarray(p, dtype=float) + 0.5)).astype(int)
-    return stable_order(fitness), rng.random(n), np.minimum(count, n)
-
-
-def pbest_count(n: int, p: float) -> int:
-    """``pbest_draws``' count for one scalar p: round(N p), at least 2, at most N."""
-    return min(max(2, math.floor(n * p + 0.5)), n)
-
-
 def draw_pbest(rng: np.random.Generator, fitness: np.ndarray, p: float | np.ndarray) -> np.ndarray:
     """SHADE: x_pbest uniform among the round(N p) best (at least 2), per individual."""
-    order, picks, count = pbest_draws(rng, fitness, p)
-    return order[(picks * count).astype(int)]
+    n = fitness.shape[0]
+    count = np.maximum(2, np.floor(n * np.asarray(p, dtype=float) + 0.5)).astype(int)
+    picks = rng.random(n)  # U[0,1) per individual
+    return stable_order(fitness)[(picks * np.minimum(count, n)).astype(int)]
 
 
 def current_to_pbest(X: np.ndarray, pool: np.ndarray, pbest: np.ndarray, r1: np.ndarray,
@@ -234,42 +171,6 @@ def midpoint_repair(V: np.ndarray, X: np.ndarray, lower: np.ndarray,
 
 def trials(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
            CR: np.ndarray, p: float) -> np.ndarray:
-    """``trials_reference`` in one compiled pass (``shade_kernel.trial_kernel``): the same
-    draws, in the same order, then mutation, repair and crossover row by row."""
-    X, n = state.X, state.X.shape[0]
-    picks = rng.random(n)  # x_pbest: uniform among the pbest_count best (draw_pbest)
-    draw1, draw2 = donor_draws(rng, n, state.archive.shape[0])
-    # binomial crossover's draws, as de.binomial_mask: U[0,1) (N, D), then j_rand (N,)
-    rand, jrand = uniform(rng, (n, X.shape[1])), integers(rng, X.shape[1], n)
-    return shade_kernel.trial_kernel(X, state.archive, stable_order(state.fitness), picks,
-                                     pbest_count(n, p), draw1, draw2, F, Fw, CR, rand, jrand,
-                                     state.lower, state.upper)
-
-
-def generation(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
-               CR: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
-    """(``trials``, the archive's deletion keys U[0,1) (|A| + N,)) in one compiled pass
-    (``shade_kernel.drawn_generation``), its draws made there on the generator's own words;
-    numpy's draws where that cannot be done. ``tell`` draws nothing: it reads the keys."""
-    found = stream(rng)
-    n = state.X.shape[0]
-    if found is None:
-        return trials(rng, state, F, Fw, CR, p), rng.random(state.archive.shape[0] + n)
-    return shade_kernel.drawn_generation(*found, state.X, state.archive,
-                                         stable_order(state.fitness), pbest_count(n, p), F, Fw,
-                                         CR, state.lower, state.upper)
-
-
-def generation_reference(rng: np.random.Generator, state: State, F: np.ndarray,
-                         Fw: np.ndarray, CR: np.ndarray,
-                         p: float) -> tuple[np.ndarray, np.ndarray]:
-    """``trials_reference``, then the keys."""
-    return trials_reference(rng, state, F, Fw, CR, p), rng.random(state.archive.shape[0] +
-                                                                  state.X.shape[0])
-
-
-def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
-                     CR: np.ndarray, p: float) -> np.ndarray:
     """One generation's trial vectors: pbest, donors, mutation, repair, binomial crossover."""
     X, n = state.X, state.X.shape[0]
     pbest = draw_pbest(rng, state.fitness, p)
@@ -278,6 +179,14 @@ def trials_reference(rng: np.random.Generator, state: State, F: np.ndarray, Fw: 
     V = midpoint_repair(V, X, state.lower, state.upper)
     # binomial crossover: u_ij = v_ij if rand_ij <= CR_i or j = j_rand, else x_ij (SHADE)
     return np.where(binomial_mask(rng, n, X.shape[1], CR[:, None]), V, X)
+
+
+def generation(rng: np.random.Generator, state: State, F: np.ndarray, Fw: np.ndarray,
+               CR: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
+    """(``trials``, the archive's deletion keys U[0,1) (|A| + N,)), drawn in that order.
+    ``tell`` draws nothing: it reads the keys."""
+    U = trials(rng, state, F, Fw, CR, p)
+    return U, rng.random(state.archive.shape[0] + state.X.shape[0])
 
 
 # ---- memory, archive, population (tell) -----------------------------------------------------
@@ -375,35 +284,6 @@ def with_best(state: State, X: np.ndarray, fitness: np.ndarray) -> State:
 def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: int,
                     archive_rate: float, averaged: bool, fixed_last: bool,
                     max_evaluations: int | None, iterations: int | None) -> State:
-    """``tell_generation_reference`` with selection, archive, memory and LPSR in one
-    compiled pass (``shade_kernel.tell_kernel``); the schedules and the best stay here."""
-    fitness = np.asarray(fitness, dtype=np.float64)
-    if not state.initialised:
-        state = with_best(state, U, fitness)
-        return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
-    evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
-    # LPSR: the next population size from the fraction of the run spent
-    n_next = max(n_min, linear_size(state.n_init, n_min,
-                                    progress(evaluations, iteration, max_evaluations,
-                                             iterations)))
-    X, J, archive, M_F, M_CR, terminal, successes = shade_kernel.tell_kernel(
-        state.X, state.fitness, U, fitness, state.archive, state.F, state.CR,
-        state.deletion_keys, state.memory_f, state.memory_cr, state.cr_terminal, state.slot,
-        averaged, n_next, float(archive_rate))
-    cycle = M_F.shape[0] - 1 if fixed_last else M_F.shape[0]  # jSO: the last entry fixed
-    slot = (state.slot + 1) % cycle if successes else state.slot
-    first = first_best(fitness)  # the best so far: strict improvement, first of ties
-    best = dict(best_x=U[first], best_f=float(fitness[first])) if \
-        fitness[first] < state.best_f else {}
-    return evolve(state, X=X, fitness=J, archive=archive, memory_f=M_F, memory_cr=M_CR,
-                  cr_terminal=terminal, slot=slot, evaluations=evaluations,
-                  iteration=iteration, F=None, CR=None, deletion_keys=None, **best)
-
-
-def tell_generation_reference(state: State, U: np.ndarray, fitness: np.ndarray, *,
-                              n_min: int, archive_rate: float, averaged: bool,
-                              fixed_last: bool, max_evaluations: int | None,
-                              iterations: int | None) -> State:
     """Selection, archive, memory update and LPSR after one generation (L-SHADE Alg. 1)."""
     fitness = np.asarray(fitness, dtype=np.float64)
     if not state.initialised:
@@ -430,66 +310,4 @@ def tell_generation_reference(state: State, U: np.ndarray, fitness: np.ndarray, 
     capacity = round_half_up(archive_rate * X.shape[0])
     archive = truncate_archive(archive, state.deletion_keys, capacity)
     return evolve(state, X=X, fitness=J, archive=archive, evaluations=evaluations,
-                   iteration=iteration, F=None, CR=None, deletion_keys=None)
-
-
-# ---- many generations in one compiled loop (a stored run's) ---------------------------------
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """What distinguishes jSO's generation from L-SHADE's in ``sweeps``: p (L-SHADE's fixed
-    p_best, or jSO's p_max -> p_min), the stage tables, the memory rules."""
-
-    jso: bool
-    p_best: float = 0.0
-    p_max: float = 0.0
-    p_min: float = 0.0
-    decreasing: bool = True
-    cr_floors: tuple = ()
-    f_cap: tuple = (0.0, 0.0)
-    fw_stages: tuple = ()
-    fw_late: float = 1.0
-
-
-def sweeps(state: State, rng: np.random.Generator, row_kernel: tuple[str, tuple],
-           iterations: int | None, evaluations: int | None, schedule: Schedule, *,
-           n_min: int, archive_rate: float, averaged: bool, fixed_last: bool,
-           max_evaluations: int | None, horizon: int | None) -> Sweeps | None:
-    """L-SHADE's or jSO's ``tell(ask(...))`` repeated in one compiled loop
-    (``shade_kernel.shade_terrain_run``) until ``iterations`` more generations are done or
-    ``evaluations`` more rows are priced: the same numbers, draws and state as asking and
-    telling that many generations (tested). None before the first ``tell``, for another
-    kernel than the terrain problem's, or where the draws would be numpy's
-    (``sample_parameters``, ``generation``)."""
-    name, args = row_kernel
-    count = iterations_left(iterations, evaluations, n_min)  # a generation prices >= N_min
-    found = stream(rng) if compiled() else None
-    if name != "terrain" or not state.initialised or count < 1 or found is None:
-        return None
-    settings = (int(state.n_init), int(n_min), float(archive_rate), bool(averaged),
-                state.memory_f.shape[0] - 1 if fixed_last else state.memory_f.shape[0],
-                int(max_evaluations or 0), int(horizon or 0), schedule.jso,
-                float(schedule.p_best), float(schedule.p_max), float(schedule.p_min),
-                schedule.decreasing, _table(schedule.cr_floors),
-                np.array(schedule.f_cap, dtype=np.float64), _table(schedule.fw_stages),
-                float(schedule.fw_late), SCALE_SPREAD, CROSS_SPREAD)
-    (X, fitness, archive, M_F, M_CR, terminal, slot, nfe, best_x, best_f, done, finite, costs,
-     rows, bests) = shade_kernel.shade_terrain_run(
-        state.X, state.fitness, state.archive, state.memory_f, state.memory_cr,
-        state.cr_terminal, int(state.slot), int(state.evaluations), int(state.iteration),
-        np.array(state.best_x, dtype=np.float64), float(state.best_f), state.lower,
-        state.upper, settings, args, *found, count,
-        -1 if evaluations is None else int(evaluations))
-    if not finite:
-        raise ValueError("shade sweep: a trial holds non-finite values (NaN or inf)")
-    state = evolve(state, X=X, fitness=fitness, archive=archive, memory_f=M_F, memory_cr=M_CR,
-                   cr_terminal=terminal, slot=int(slot), evaluations=int(nfe),
-                   iteration=state.iteration + done, best_x=best_x, best_f=float(best_f),
-                   F=None, CR=None, deletion_keys=None)
-    return state, costs, rows, bests
-
-
-def _table(pairs: tuple) -> np.ndarray:
-    """(stop, value) pairs as a (k, 2) float array (k may be 0)."""
-    return np.array(pairs, dtype=np.float64).reshape(-1, 2)
+                  iteration=iteration, F=None, CR=None, deletion_keys=None)

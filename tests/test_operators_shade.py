@@ -95,6 +95,13 @@ def test_sampled_scale_factors_are_in_zero_one():
     assert np.all(F > 0.0) and np.all(F <= 1.0)
 
 
+def test_sampled_cross_rates_are_clipped_and_zero_where_terminal():
+    # means 5 sd outside [0, 1] clip to the bound; a terminal entry gives 0 whatever its mean
+    cr = shade.sample_cr(np.random.default_rng(3), np.array([-0.5, 1.5, 0.5, 1.5]),
+                         np.array([False, False, True, True]))
+    assert cr.tolist() == [0.0, 1.0, 0.0, 0.0]
+
+
 def test_current_to_pbest_with_fixed_donors():
     X = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     pool = np.vstack([X, [[2.0, 2.0]]])               # index 4: the archive's one row
@@ -128,6 +135,18 @@ def test_pbest_comes_from_the_top_fraction_at_least_two():
     assert set(np.tile(fitness, 40)[picks]) <= {1.0, 2.0}
     picks = shade.draw_pbest(np.random.default_rng(4), fitness, 0.11)  # round(0.55) < 2
     assert set(picks) <= {1, 4}
+
+
+def test_trials_cross_one_coordinate_at_cr_zero_and_all_at_cr_one():
+    rng = np.random.default_rng(6)
+    X = rng.random((8, 5)) * 10.0
+    state = _state(X, np.arange(8.0), archive=rng.random((3, 5)) * 10.0)
+    F = np.full(8, 0.9)
+    U = shade.trials(np.random.default_rng(7), state, F, F, np.zeros(8), 0.25)
+    assert (U != X).sum(axis=1).tolist() == [1] * 8          # j_rand only
+    U = shade.trials(np.random.default_rng(7), state, F, F, np.ones(8), 0.25)
+    assert np.all(U != X)                                      # the whole mutant
+    assert np.all((U >= 0.0) & (U <= 10.0))                   # repaired into the box
 
 
 def test_midpoint_repair_halves_the_way_to_the_violated_bound():
