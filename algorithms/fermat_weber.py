@@ -6,11 +6,8 @@ Weiszfeld, Tohoku Math. J. 43 (1937) 355-386; used by FWL-PSO (Nguyen, Kwok, Ha,
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
-
-from uavbench.algorithms import fermat_weber_kernel as kernel
 
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
@@ -23,36 +20,20 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     (distance <= ``tol``), eq. (14)'s second branch applies: that point is returned, since
     every point is a fixed point of the iteration. ``tol`` defaults to 1e-12 times the
     points' spread (docs/fidelity.md §F2).
-
-    The steps run compiled (``fermat_weber_kernel.weiszfeld``, bit-identical to
-    ``geometric_median_reference``) for a C-contiguous (p, D) float64 ``points`` and a (D,)
-    start; anything else takes the reference.
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
-    if not (P.flags.c_contiguous and eta.flags.c_contiguous) or (
-            start is not None and np.shape(start) != (P.shape[1],)) or not kernel_agrees():
-        return geometric_median_reference(points, weights, iterations, start, tol)
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
-    F = kernel.centroid(P, eta) if start is None else np.array(start, dtype=np.float64)
-    hit = kernel.weiszfeld(P, eta, F, iterations, float(tol))
-    return F if hit < 0 else P[hit].copy()  # eq. (14), second branch: that point
-
-
-@cache
-def kernel_agrees() -> bool:
-    """Whether this machine's numpy sums as the kernel does (einsum's lanes, the pairwise
-    sum, ``weighted_rows``): probed once on fixed random data; False keeps the reference
-    (a numpy built for another baseline, e.g. with FMA, would sum einsum's rows otherwise)."""
-    rng = np.random.default_rng(1937)
-    for p, dim in ((1, 1), (9, 1), (7, 3), (25, 30), (40, 64), (130, 9)):
-        P, F, w = rng.normal(size=(p, dim)), rng.normal(size=dim), rng.uniform(size=p)
-        diff, d, out = P - F, np.empty(p), np.empty(dim)
-        kernel.row_square_norms(P, F, d)
-        kernel.weighted_point_sum(w, P, out)
-        if not (np.array_equal(d, np.einsum("ij,ij->i", diff, diff))
-                and np.array_equal(out, weighted_rows(w, P)) and kernel.vector_sum(w) == w.sum()):
-            return False
-    return True
+    F = weighted_rows(eta, P) / eta.sum() if start is None else \
+        np.asarray(start, dtype=np.float64).copy()
+    for _ in range(iterations):
+        diff = P - F
+        d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        if d.min() <= tol:  # eq. (14), second branch: F_j coincides with a point
+            return P[int(np.argmax(d <= tol))].copy()
+        # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
+        inv = eta / d
+        F = weighted_rows(inv, P) / inv.sum()
+    return F
 
 
 def weighted_rows(w: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -90,22 +71,3 @@ def _checked(points: np.ndarray, weights: np.ndarray | None, iterations: int,
         spread = euclidean_norm(P.max(axis=0) - P.min(axis=0))
         tol = 1e-12 * max(spread, 1e-300)
     return P, eta, tol
-
-
-def geometric_median_reference(points: np.ndarray, weights: np.ndarray | None = None,
-                               iterations: int = 25, start: np.ndarray | None = None,
-                               tol: float | None = None) -> np.ndarray:
-    """``geometric_median`` in plain numpy: the readable reference of the compiled steps."""
-    P, eta, tol = _checked(points, weights, iterations, tol)
-    # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
-    F = weighted_rows(eta, P) / eta.sum() if start is None else \
-        np.asarray(start, dtype=np.float64).copy()
-    for _ in range(iterations):
-        diff = P - F
-        d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-        if d.min() <= tol:  # eq. (14), second branch: F_j coincides with a point
-            return P[int(np.argmax(d <= tol))].copy()
-        # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
-        inv = eta / d
-        F = weighted_rows(inv, P) / inv.sum()
-    return F

@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavbench.algorithms import fermat_weber_kernel, pso
-from uavbench.algorithms.base import Algorithm, Sweeps, evolve, stable_order
-from uavbench.algorithms.fermat_weber import euclidean_norm, geometric_median, kernel_agrees
+from uavbench.algorithms import pso
+from uavbench.algorithms.base import Algorithm, evolve, stable_order
+from uavbench.algorithms.fermat_weber import euclidean_norm, geometric_median
 from uavbench.checks import check_choice, check_positive_int
 
 
@@ -57,36 +57,8 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
 
 def fermat_weber_attractor(params: Params, state: State,
                            previous: np.ndarray | None) -> np.ndarray:
-    """Eqs. (11) and (13)-(14): the elite pool and its Fermat-Weber location F.
-
-    One compiled call (``fermat_weber_kernel.elite_median``: the elite pool, the start and
-    Weiszfeld's steps) where ``geometric_median`` would take its compiled steps; the same
-    numbers as ``fermat_weber_attractor_reference`` (tested), which takes the rest."""
-    start = previous if params.weiszfeld_start == "previous" else None
-    dim = state.Xp.shape[1]
-    if (state.Xp.dtype == np.float64 and state.Jp.dtype == np.float64
-            and (start is None or np.shape(start) == (dim,)) and kernel_agrees()):
-        F = fermat_weber_kernel.elite_median(
-            state.Jp, state.Xp, params.elite_count, params.elite_pool == "finite",
-            params.weiszfeld_iterations, _tolerance(state),
-            _EMPTY if start is None else np.asarray(start, dtype=np.float64), start is not None)
-        if F.size:  # empty: a NaN cost, which numpy's sort places last
-            return F
-    return fermat_weber_attractor_reference(params, state, previous)
-
-
-_EMPTY = np.empty(0)
-
-
-def _tolerance(state: State) -> float:
-    # eq. (14)'s coincidence test: 1e-12 times the box's diagonal (docs/fidelity.md §F2)
-    return 1e-12 * euclidean_norm(state.upper - state.lower)
-
-
-def fermat_weber_attractor_reference(params: Params, state: State,
-                                     previous: np.ndarray | None) -> np.ndarray:
-    """The readable eqs. (11) and (13)-(14): the elite pool by numpy's stable sort, then
-    ``geometric_median``."""
+    """Eqs. (11) and (13)-(14): the elite pool by a stable sort, then its Fermat-Weber
+    location F (``geometric_median``)."""
     # elite pool: the p best personal bests by a stable ascending sort, eq. (11)
     order = stable_order(state.Jp)[: params.elite_count]
     if params.elite_pool == "finite" and np.isfinite(state.Jp[order[0]]):
@@ -98,31 +70,10 @@ def fermat_weber_attractor_reference(params: Params, state: State,
     return geometric_median(elites, None, params.weiszfeld_iterations, start, _tolerance(state))
 
 
-def sweep(params: Params, state: State, rng: np.random.Generator,
-          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """``tell(ask(...))`` in one compiled pass (``pso.sweep``), then F as ``tell`` computes it."""
-    previous = state.attractor
-    done = pso.sweep(params, state, rng, row_kernel)
-    if done is None:
-        return None
-    state, fitness = done
-    return evolve(state, attractor=fermat_weber_attractor(params, state, previous)), fitness
-
-
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``pso.sweeps`` with F as the attractor, computed in the loop as ``sweep`` computes it
-    (``fermat_weber_kernel.elite_median``); None where ``fermat_weber_attractor`` would not
-    take that call."""
-    dim = state.Xp.shape[1]
-    if not kernel_agrees() or state.Xp.dtype != np.float64 or np.shape(state.attractor) != (dim,):
-        return None
-    fwl = (int(params.elite_count), params.elite_pool == "finite",
-           int(params.weiszfeld_iterations), _tolerance(state),
-           params.weiszfeld_start == "previous")
-    return pso._sweeps(params, state, rng, row_kernel, iterations, evaluations, fwl)
+def _tolerance(state: State) -> float:
+    # eq. (14)'s coincidence test: 1e-12 times the box's diagonal (docs/fidelity.md §F2)
+    return 1e-12 * euclidean_norm(state.upper - state.lower)
 
 
 ALGORITHM = Algorithm(name="fwlpso", label="FWL-PSO", Params=Params, init=init, ask=ask,
-                      tell=tell, sweep=sweep, sweeps=sweeps, redraws=pso.ALGORITHM.redraws)
+                      tell=tell)

@@ -15,17 +15,6 @@ current global best and evaluated; the rows up to and including the first one th
 improves the global best are kept, the rest are discarded unseen (``State.discarded``)
 and moved again with the new best. The result equals the reference's particle-by-particle
 loop; the discarded rows cost wall time, not function evaluations.
-
-Where the problem has a compiled one-row cost (the terrain problem's ``row_kernel()``) and
-the run allows it (``run(..., row_kernels=True)``), ``sweep`` does the whole iteration in one
-compiled particle loop instead (``algorithms/pso_kernel.py``): the same random draws and
-float operations, so the same numbers, with no row discarded. The algorithm still never
-calls the objective itself: the runner hands it the problem's kernel and checks and counts
-every cost the sweep returns. Speculation stays the path for every other problem. In
-synchronous mode (PSO, FWL-PSO) ``sweep`` moves, prices and updates the personal bests of
-blocks of particles in one compiled pass (``pso_kernel.sync_terrain_sweep``), the same numbers.
-``sweeps`` runs the iterations left in one compiled loop of those passes (the runner calls
-it first: ``sync_terrain_run``, ``async_terrain_run``), the same numbers and curve.
 """
 
 from __future__ import annotations
@@ -37,17 +26,13 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
     first_best,
     improve_personal_best,
-    iterations_left,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import stream, uniform
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -122,9 +107,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def draw_pair(rng: np.random.Generator, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """R1 then R2 ~ U[0, 1)^shape (eq. 15) in one call: the same numbers as two calls, since
-    ``Generator.random`` fills its output in order, one draw per element (``uniform``: the
-    same numbers, faster)."""
-    R = uniform(rng, (2, *shape))
+    ``Generator.random`` fills its output in order, one draw per element."""
+    R = rng.random((2, *shape))
     return R[0], R[1]
 
 
@@ -140,25 +124,9 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     return _tell_asynchronous(params, state, X, fitness)
 
 
-
 def move(params: Params, state: State, R1: np.ndarray, R2: np.ndarray,
          rows: slice) -> tuple[np.ndarray, np.ndarray]:
-    """One move of the particles in ``rows``: eqs. (15)-(18), compiled (one pass, no temporaries).
-
-    ``pso_kernel.move_kernel``: the same numbers as ``move_reference`` (tested bit for bit).
-    """
-    from uavbench.algorithms.pso_kernel import move_kernel  # numba loads on the first move
-
-    c = np.ascontiguousarray
-    return move_kernel(c(state.X[rows]), c(state.V[rows]), c(state.Xp[rows]), c(R1), c(R2),
-                       c(state.attractor, dtype=np.float64), float(state.w),
-                       float(params.cognitive), float(params.social), c(state.vmax),
-                       c(state.lower), c(state.upper), params.boundary == "mirror")
-
-
-def move_reference(params: Params, state: State, R1: np.ndarray, R2: np.ndarray,
-                   rows: slice) -> tuple[np.ndarray, np.ndarray]:
-    """The readable numpy move of the particles in ``rows``: eqs. (15)-(18)."""
+    """One move of the particles in ``rows``: eqs. (15)-(18); new (V, X) arrays."""
     X, V, Xp = state.X[rows], state.V[rows], state.Xp[rows]
     # velocity update, eq. (15)
     V = (state.w * V + params.cognitive * R1 * (Xp - X)
@@ -218,121 +186,10 @@ def _tell_asynchronous(params: Params, state: State, X: np.ndarray, fitness: np.
     return state
 
 
-def sweep(params: Params, state: State, rng: np.random.Generator,
-          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """One whole iteration priced by a compiled cost, or None (the runner then asks and tells).
-
-    The runner calls it (``run(..., row_kernels=True)``) with the problem's
-    ``row_kernel()``, and counts and checks the N costs it returns. Asynchronous: the
-    particle loop prices row by row (``pso_kernel.async_terrain_sweep``), nothing discarded.
-    Synchronous: move, price and personal bests in one blocked pass
-    (``pso_kernel.sync_terrain_sweep``). Both draw this iteration's randoms as ``ask`` does
-    and give ``ask``/``tell``'s numbers (tested). None mid-iteration, before the first
-    ``tell``, or for a kernel other than the terrain problem's ``("terrain", args)``.
-    """
-    name, args = row_kernel
-    if name != "terrain" or not state.initialised or state.cursor != 0:
-        return None
-    if params.gbest_update == "synchronous":
-        return _sync_sweep(params, state, rng, args)
-    from uavbench.algorithms.pso_kernel import async_terrain_sweep  # numba loads only here
-
-    # this iteration's randoms, drawn once and in ask's order
-    R1, R2 = draw_pair(rng, state.X.shape)
-    X, V, Xp, Jp = state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy()
-    attractor, fitness = state.attractor.copy(), np.empty(X.shape[0])
-    best_f, improved = async_terrain_sweep(
-        X, V, Xp, Jp, R1, R2, attractor, float(state.best_f), float(state.w),
-        float(params.cognitive), float(params.social), state.vmax, state.lower, state.upper,
-        params.boundary == "mirror", fitness, args)
-    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp)
-    if improved >= 0:
-        state = evolve(state, best_x=attractor, best_f=float(best_f), attractor=attractor)
-    return _end_iteration(params, state), fitness
-
-
-def _sync_sweep(params: Params, state: State, rng: np.random.Generator,
-                args: tuple) -> tuple[State, np.ndarray]:
-    from uavbench.algorithms.pso_kernel import sync_terrain_sweep  # numba loads only here
-
-    # ask: this iteration's randoms and the move, eqs. (15)-(18); tell: eq. (19)
-    R1, R2 = draw_pair(rng, state.X.shape)
-    c = np.ascontiguousarray
-    X, V, Xp, Jp, fitness, finite = sync_terrain_sweep(
-        c(state.X), c(state.V), c(state.Xp), c(state.Jp), R1, R2,
-        c(state.attractor, dtype=np.float64), float(state.w), float(params.cognitive),
-        float(params.social), c(state.vmax), c(state.lower), c(state.upper),
-        params.boundary == "mirror", args)
-    if not finite:
-        raise ValueError("pso sweep: the moved swarm holds non-finite values (NaN or inf)")
-    # elite and global best, eqs. (11)-(12), then the inertia damping
-    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, pending_V=None)
-    return _end_iteration(params, _with_global_best(state)), fitness
-
-
-def sweeps(params: Params, state: State, rng: np.random.Generator, row_kernel: tuple[str, tuple],
-           iterations: int | None, evaluations: int | None) -> Sweeps | None:
-    """``sweep`` repeated in one compiled loop (``pso_kernel.sync_terrain_run``,
-    ``async_terrain_run``) until ``iterations`` more iterations are done or ``evaluations``
-    more rows are priced (the iteration that reaches it ends): the same numbers, draws and
-    state as that many ``sweep`` calls (tested), without a return to Python between them.
-    None where ``sweep`` declines, or where the generator's words are not at hand
-    (``uniform.stream``); the runner then sweeps one iteration at a time."""
-    return _sweeps(params, state, rng, row_kernel, iterations, evaluations, None)
-
-
-def _sweeps(params: Params, state: State, rng: np.random.Generator,
-            row_kernel: tuple[str, tuple], iterations: int | None, evaluations: int | None,
-            fwl: tuple | None) -> Sweeps | None:
-    """``sweeps`` with FWL-PSO's attractor (``fwl``: ``pso_kernel.sync_terrain_run``'s tuple)
-    or X_G (None)."""
-    name, args = row_kernel
-    n = state.X.shape[0]
-    count, found = iterations_left(iterations, evaluations, n), stream(rng)
-    if name != "terrain" or not state.initialised or state.cursor != 0 or count < 1 or \
-            found is None:
-        return None
-    from uavbench.algorithms import pso_kernel  # numba loads only here
-
-    words = found[0]
-    c = np.ascontiguousarray
-    common = (float(params.inertia_damping), float(params.cognitive), float(params.social),
-              c(state.vmax), c(state.lower), c(state.upper), params.boundary == "mirror", args,
-              words, count)
-    if params.gbest_update == "synchronous":
-        X, V, Xp, Jp, attractor, first, w, done, finite, costs, bests = \
-            pso_kernel.sync_terrain_run(state.X.copy(), state.V.copy(), state.Xp.copy(),
-                                        state.Jp.copy(), c(state.attractor, np.float64),
-                                        float(state.w), *common,
-                                        fwl or (0, False, 0, 0.0, False))
-        if not finite:
-            raise ValueError("pso sweep: the moved swarm holds non-finite values (NaN or inf)")
-        state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=Xp[first], best_f=float(Jp[first]),
-                       attractor=attractor, w=w, iteration=state.iteration + done,
-                       pending_V=None)
-        return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
-    X, V, Xp, Jp = state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy()
-    attractor = state.attractor.copy()
-    best_f, w, costs, bests = pso_kernel.async_terrain_run(
-        X, V, Xp, Jp, attractor, float(state.best_f), float(state.w), *common)
-    # X_G and the attractor are one point in this mode (``_tell_asynchronous``)
-    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=attractor, best_f=float(best_f),
-                   attractor=attractor, w=w, iteration=state.iteration + count)
-    return state, costs.reshape(-1), np.full(count, n, dtype=np.int64), bests
-
-
 def _set_rows(A: np.ndarray, rows: slice, values: np.ndarray) -> np.ndarray:
     out = A.copy()
     out[rows] = values
     return out
 
 
-def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
-    """``init``'s draws for ``box_redraws``: N positions, then N D uniform velocities (eq. 8)
-    or none (zero velocities)."""
-    n = params.population_size
-    return n, n * dim if params.initial_velocity == "uniform" else 0, 0
-
-
-ALGORITHM = Algorithm(name="pso", label="PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(initial_draws))
+ALGORITHM = Algorithm(name="pso", label="PSO", Params=Params, init=init, ask=ask, tell=tell)

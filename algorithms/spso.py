@@ -33,5 +33,4 @@ init = pso.init
 ask = pso.ask
 tell = pso.tell
 
-ALGORITHM = Algorithm(name="spso", label="SPSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=pso.sweep, sweeps=pso.sweeps, redraws=pso.ALGORITHM.redraws)
+ALGORITHM = Algorithm(name="spso", label="SPSO", Params=Params, init=init, ask=ask, tell=tell)

@@ -1,4 +1,5 @@
-"""Operators of the PSO family on tiny hand-made swarms (eqs. 15-19), and SPSO's exactness."""
+"""Operators of the PSO family on tiny hand-made swarms (eqs. (11), (14)-(19)), and SPSO's
+exactness."""
 
 from __future__ import annotations
 
@@ -47,6 +48,25 @@ def test_move_by_hand_eq_15_to_18():
     V2, X2 = pso.move(mirror, state, np.zeros((2, 2)), np.zeros((2, 2)), slice(None))
     # particle 0 leaves through x = 10 along axis 0: its velocity there is negated, x clipped
     assert np.allclose(X2[0], [10.0, 5.75]) and np.allclose(V2[0], [-0.25, 0.75])
+
+
+def test_one_draw_of_r1_and_r2_is_two_draws():
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    R1, R2 = pso.draw_pair(a, (7, 4))
+    assert np.array_equal(R1, b.random((7, 4))) and np.array_equal(R2, b.random((7, 4)))
+    assert a.random() == b.random()  # the generators stay in step
+
+
+def test_the_asynchronous_move_of_a_tail_eq_15_to_18():
+    # ask moves only the rows from the cursor on, with the R1, R2 rows of those particles
+    params = pso.Params(population_size=2, cognitive=1.0, social=2.0)
+    X = np.array([[1.0, 9.0], [5.0, 5.0]])
+    state = _state(params, X, np.zeros((2, 2)), X.copy(), np.array([1.0, 2.0]),
+                   attractor=np.array([3.0, 9.0]), w=0.5)
+    R = np.array([[[1.0, 1.0], [0.25, 0.5]], [[0.5, 0.0], [0.5, 0.25]]])
+    V, Xn = pso.move(params, state, R[0][1:], R[1][1:], slice(1, None))
+    # particle 1: v = 0 + 0 + 2 * [0.5, 0.25] * [-2, 4] = [-2, 2]; x = [3, 7]
+    assert np.array_equal(V, [[-2.0, 2.0]]) and np.array_equal(Xn, [[3.0, 7.0]])
 
 
 def test_personal_best_is_strict_eq_19():
@@ -143,6 +163,27 @@ def test_fwlpso_attractor_is_the_median_of_the_elites():
     assert total(state.attractor) <= total(elites.mean(axis=0)) + 1e-12
     assert np.array_equal(state.best_x, elites[0])            # reported: the best elite
     assert not np.allclose(state.attractor, state.best_x)     # not silently gbest-PSO
+
+
+def _fwlpso_state(Xp, Jp):
+    lower, upper = np.zeros(Xp.shape[1]), np.full(Xp.shape[1], 10.0)
+    return fwlpso.State(lower=lower, upper=upper, vmax=upper, X=Xp, V=np.zeros_like(Xp), Xp=Xp,
+                        Jp=Jp, best_x=Xp[0], attractor=Xp[0], w=1.0, initialised=True)
+
+
+def test_fwlpso_elite_pool_by_hand_eq_11():
+    # the 3 best by a stable sort: rows 1 and 3, then row 0, the first of the infinite costs
+    Xp = np.array([[0.0, 0.0], [2.0, 2.0], [9.0, 9.0], [4.0, 2.0]])
+    state = _fwlpso_state(Xp, np.array([np.inf, 1.0, np.inf, 2.0]))
+    finite = fwlpso.Params(population_size=4, elite_count=3, elite_pool="finite")
+    # "finite": rows 1 and 3 only; their centroid is equidistant from both, a fixed point
+    assert np.array_equal(fwlpso.fermat_weber_attractor(finite, state, None), [3.0, 2.0])
+    # "all", no step: the centroid of rows 1, 3 and 0
+    every = fwlpso.Params(population_size=4, elite_count=3, weiszfeld_iterations=0)
+    assert np.allclose(fwlpso.fermat_weber_attractor(every, state, None), [2.0, 4.0 / 3.0])
+    # a previous F on an elite: eq. (14)'s second branch returns that elite
+    warm = replace(finite, weiszfeld_start="previous")
+    assert np.array_equal(fwlpso.fermat_weber_attractor(warm, state, Xp[3].copy()), Xp[3])
 
 
 def test_fwlpso_refuses_bad_fields():
