@@ -24,19 +24,12 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
-    iterations_left,
-    population_draws,
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.normal import compiled, standard_normal
-from uavbench.algorithms.numpy_float import exp_each
-from uavbench.algorithms.uniform import LEMIRE_MAX, integers, stream, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -91,9 +84,10 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     n, dim = state.X.shape
     # crossover: nc / 2 roulette-selected couples, two children each
     parents = select(params, state.fitness, state.worst, 2 * (nc // 2), rng)
-    alpha = uniform_between(rng, -params.extra_range, 1.0 + params.extra_range, (nc // 2, dim))
+    low, high = -params.extra_range, 1.0 + params.extra_range
+    alpha = low + (high - low) * rng.random((nc // 2, dim))
     # mutation: nm parents drawn uniformly, ceil(mu D) genes each get sigma_j N(0, 1)
-    mutant_of = integers(rng, n, nm)
+    mutant_of = rng.integers(0, n, size=nm)
     keys, normals = mutation_draws(rng, nm, dim, math.ceil(params.mutation_rate * dim))
     return state, offspring(state.X, parents, alpha, mutant_of, keys, normals,
                             params.mutation_step, state.lower, state.upper)
@@ -127,26 +121,33 @@ def running_worst(worst: float, fitness: np.ndarray) -> float:
 
 def roulette_weights(fitness: np.ndarray, worst: float, pressure: float) -> np.ndarray:
     """P_i ~ exp(-beta J_i / J_worst), 0 for J_i = inf; uniform where no weight is positive."""
-    weights, total = roulette_terms(fitness, worst, pressure)
-    return weights / total
-
-
-def roulette_terms(fitness: np.ndarray, worst: float,
-                   pressure: float) -> tuple[np.ndarray, float]:
-    """``roulette_weights`` as (weights, their sum): P = weights / sum."""
-    if pressure > 0 and math.isfinite(worst) and worst > 0:
-        # the masked path below, unmasked: an infinite cost's exp(-inf) is its weight 0
-        weights = exp_each(-pressure * fitness / worst)
-        total = weights.sum()
-        if total > 0:
-            return weights, total
     finite = np.isfinite(fitness)
     weights = np.zeros(fitness.shape[0])
-    if np.isfinite(worst) and worst > 0:
+    if math.isfinite(worst) and worst > 0:
         weights[finite] = exp_each(-pressure * fitness[finite] / worst)
     if not weights.sum() > 0:  # no finite cost or J_worst <= 0: uniform over the finite ones
         weights = finite.astype(np.float64) if finite.any() else np.ones(fitness.shape[0])
-    return weights, weights.sum()
+    return weights / weights.sum()
+
+
+def exp_each(x: np.ndarray) -> np.ndarray:
+    """exp of each item by the C library's ``exp`` (``math.exp``), inf where it overflows.
+
+    Not ``np.exp``: numpy has a SIMD exp of its own where the CPU has AVX-512 and calls the
+    C library's elsewhere, and the two need not agree to the last bit, which could move a
+    roulette's pick from one machine to another."""
+    values = x.tolist()
+    try:
+        return np.fromiter(map(math.exp, values), np.float64, len(values))
+    except OverflowError:  # math.exp raises where C's exp returns inf
+        return np.array([_exp_or_inf(v) for v in values])
+
+
+def _exp_or_inf(v: float) -> float:
+    try:
+        return math.exp(v)
+    except OverflowError:
+        return math.inf
 
 
 def select(params: Params, fitness: np.ndarray, worst: float, count: int,
@@ -154,26 +155,17 @@ def select(params: Params, fitness: np.ndarray, worst: float, count: int,
     """``count`` parent indices by the configured YPEA101 selection."""
     n = fitness.shape[0]
     if params.selection == "random":
-        return integers(rng, n, count)
+        return rng.integers(0, n, size=count)
     if params.selection == "tournament":  # best of m distinct, drawn uniformly (sorted pop.)
-        keys = uniform(rng, (count, n))
+        keys = rng.random((count, n))
         return np.argpartition(keys, params.tournament_size - 1, axis=1)[
             :, : params.tournament_size].min(axis=1)
     # roulette wheel: the first i with cumsum(P)_i >= r, r ~ U(0, 1]
-    weights, total = roulette_terms(fitness, worst, params.selection_pressure)
-    return roulette_parents(weights, rng.random(count), total)
+    P = roulette_weights(fitness, worst, params.selection_pressure)
+    return roulette_parents(P, rng.random(count))
 
 
-def roulette_parents(P: np.ndarray, r: np.ndarray, total: float = 1.0) -> np.ndarray:
-    """``roulette_parents_reference`` of P / total in one compiled pass
-    (``ga_kernel.roulette_kernel``; the division is exact for total = 1)."""
-    from uavbench.algorithms.ga_kernel import roulette_kernel  # numba loads on first use
-
-    return roulette_kernel(np.ascontiguousarray(P, dtype=np.float64),
-                           np.ascontiguousarray(r, dtype=np.float64), float(total))
-
-
-def roulette_parents_reference(P: np.ndarray, r: np.ndarray) -> np.ndarray:
+def roulette_parents(P: np.ndarray, r: np.ndarray) -> np.ndarray:
     """The first i with cumsum(P)_i >= (1 - r) sum(P), r ~ U[0, 1) (so 1 - r in (0, 1])."""
     c = np.cumsum(P)
     return np.minimum(np.searchsorted(c, (1.0 - r) * c[-1], side="left"), P.shape[0] - 1)
@@ -194,7 +186,7 @@ def gaussian_mutation(X: np.ndarray, genes: int, sigma: np.ndarray,
 def mutation_draws(rng: np.random.Generator, m: int, dim: int,
                    genes: int) -> tuple[np.ndarray, np.ndarray]:
     """The mutation's randoms, in this order: sort keys (m, D), then N(0, 1) steps (m, genes)."""
-    return uniform(rng, (m, dim)), standard_normal(rng, (m, genes))
+    return rng.random((m, dim)), rng.standard_normal((m, genes))
 
 
 def mutate(X: np.ndarray, keys: np.ndarray, normals: np.ndarray,
@@ -210,26 +202,8 @@ def mutate(X: np.ndarray, keys: np.ndarray, normals: np.ndarray,
 def offspring(X: np.ndarray, parents: np.ndarray, alpha: np.ndarray, mutant_of: np.ndarray,
               keys: np.ndarray, normals: np.ndarray, mutation_step: float,
               lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """``offspring_reference`` in one compiled pass (``ga_kernel.offspring_kernel``); where a
-    row's sort keys tie (argsort's order is then its own), the reference itself."""
-    from uavbench.algorithms.ga_kernel import offspring_kernel  # numba loads on first use
-
-    c = np.ascontiguousarray
-    out, tie = offspring_kernel(c(X), c(parents, dtype=np.int64), c(alpha),
-                                c(mutant_of, dtype=np.int64), c(keys), c(normals),
-                                float(mutation_step), c(lower), c(upper))
-    if tie:
-        return offspring_reference(X, parents, alpha, mutant_of, keys, normals,
-                                   mutation_step, lower, upper)
-    return out
-
-
-def offspring_reference(X: np.ndarray, parents: np.ndarray, alpha: np.ndarray,
-                        mutant_of: np.ndarray, keys: np.ndarray, normals: np.ndarray,
-                        mutation_step: float, lower: np.ndarray,
-                        upper: np.ndarray) -> np.ndarray:
     """Children of the couples (parents[0::2], parents[1::2]) and mutants of X[mutant_of],
-    stacked and clipped to the box (the readable numpy generation of YPEA101)."""
+    stacked and clipped to the box (one YPEA101 generation)."""
     children = blend_crossover(X[parents[0::2]], X[parents[1::2]], alpha)
     sigma = mutation_step * (upper - lower)
     mutants = mutate(X[mutant_of], keys, normals, sigma)
@@ -238,22 +212,6 @@ def offspring_reference(X: np.ndarray, parents: np.ndarray, alpha: np.ndarray,
 
 def truncate(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
              f_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """``truncate_reference`` in one compiled pass (``ga_kernel.truncate_kernel``) where the
-    population's costs are ascending (as ``tell`` keeps them), else the reference."""
-    from uavbench.algorithms.ga_kernel import truncate_kernel  # numba loads on first use
-
-    c = np.ascontiguousarray
-    f_new = c(f_new, dtype=np.float64)
-    X_keep, f_keep, worst, ascending = truncate_kernel(
-        c(X, dtype=np.float64), c(fitness, dtype=np.float64), c(Y, dtype=np.float64), f_new,
-        np.argsort(f_new))
-    if not ascending:
-        return truncate_reference(X, fitness, Y, f_new)
-    return X_keep, f_keep, float(worst)
-
-
-def truncate_reference(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
-                       f_new: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """The first N of the stable order of the merged (X | Y), and the merge's worst finite
     cost (-inf: none): (mu + lambda) truncation (YPEA101)."""
     X_all = np.concatenate([X, Y])
@@ -262,40 +220,4 @@ def truncate_reference(X: np.ndarray, fitness: np.ndarray, Y: np.ndarray,
     return X_all[keep], f_all[keep], running_worst(-np.inf, f_all)
 
 
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``ask`` and ``tell`` repeated in one compiled loop (``ga_kernel.ga_terrain_run``) until
-    ``iterations`` more generations are done or ``evaluations`` more offspring are priced:
-    the same numbers, draws and state (tested). None for the tournament and random
-    selections, without the generator's words or numpy's normals compiled, and where the
-    roulette weights would take ``roulette_terms``' masked branch."""
-    name, args = row_kernel
-    n, dim = state.X.shape
-    nc, nm = offspring_counts(params)
-    rows = 2 * (nc // 2) + nm
-    count = iterations_left(iterations, evaluations, rows)
-    low, high = -params.extra_range, 1.0 + params.extra_range  # ask's alpha bounds
-    found = stream(rng) if n <= LEMIRE_MAX and compiled() else None
-    if name != "terrain" or not state.initialised or params.selection != "roulette" \
-            or count < 1 or found is None or not math.isfinite(high - low) \
-            or not (params.selection_pressure > 0 and math.isfinite(state.worst)
-                    and state.worst > 0):
-        return None
-    from uavbench.algorithms.ga_kernel import ga_terrain_run  # numba loads only here
-
-    settings = (nc, nm, math.ceil(params.mutation_rate * dim), float(low), float(high - low),
-                float(params.selection_pressure), float(params.mutation_step))
-    X, fitness, worst, done, finite, costs, bests = ga_terrain_run(
-        state.X, state.fitness, float(state.worst), state.lower, state.upper, settings, args,
-        *found, count)
-    if not finite:
-        raise ValueError("ga sweeps: an offspring holds non-finite values (NaN or inf)")
-    if done:
-        state = evolve(state, X=X, fitness=fitness, worst=float(worst),
-                       iteration=state.iteration + done, best_x=X[0], best_f=float(fitness[0]))
-    return state, costs.reshape(-1), np.full(done, rows, dtype=np.int64), bests
-
-
-ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell,
-                      sweeps=sweeps, redraws=box_redraws(population_draws))
+ALGORITHM = Algorithm(name="ga", label="GA", Params=Params, init=init, ask=ask, tell=tell)

@@ -12,13 +12,11 @@ first); level 1 passes unchanged and is not re-evaluated (N - LS evaluations). E
 exemplar sits in a better level, updated later or never, so all particles learn from the
 positions at the start of the generation: the levels are moved in one block in the order
 NL..2 and evaluated in one batch, which equals the sequential code (docs/fidelity.md §L3).
-The block is one compiled pass (``algorithms/swarm_kernel.py``); ``learn_reference`` is the
-readable numpy version it is tested against bit for bit.
 """
 
 from __future__ import annotations
 
-import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,20 +24,13 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
-    absorbing_sweep,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
     first_best,
-    iterations_left,
-    population_draws,
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.numpy_float import exp_each
-from uavbench.algorithms.uniform import integers, integers_below, stream, uniform
 from uavbench.checks import check_bool, check_positive_int, check_range
 
 
@@ -98,7 +89,7 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     # choose NL by roulette on exp(7 r_k) (docs/fidelity.md §L2, step 1)
-    k = choose_level(state.records, params.selection_pressure, rng)
+    k = roulette(level_probabilities(state.records, params.selection_pressure), rng)
     nl = params.level_pool[k]
     # partition: stable ascending sort, levels of LS ranks, the remainder in L_NL (step 2)
     order = stable_order(state.fitness)
@@ -109,35 +100,9 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def learn(params: Params, state: State, order: np.ndarray, nl: int,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Levels NL..2 learn (steps 3-4), compiled: (members, every particle's velocity after the
-    generation, the members' new positions).
-
-    ``swarm_kernel.level_move``: the same draws and numbers as ``learn_reference`` (tested
-    bit for bit); the exemplar draws are those of ``exemplar_ranks``, in its order.
-    """
-    from uavbench.algorithms.swarm_kernel import drawn_level_move, level_move  # numba: first use
-
-    n, dim = state.X.shape
-    size = n // nl  # LS
-    m = n - size
-    high1, high2 = level_highs(n, nl)
-    w = state.w if params.harmonised else 1.0
-    found = stream(rng) if size >= 2 else None
-    if found is not None:  # the draws below, made in the compiled pass on the same words
-        return drawn_level_move(*found, state.X, state.V, order, size, nl, high1, high2,
-                                float(w), float(params.phi), state.lower, state.upper)
-    q1, q2 = integers(rng, size, m), integers(rng, size - 1, m)
-    l1, l2 = integers_below(rng, high1), integers_below(rng, high2)
-    m1, m2 = integers(rng, size, m), integers(rng, size, m)
-    R = uniform(rng, (3, m, dim))  # r1, r2, r3: the three consecutive (m, D) draws in one
-    return level_move(state.X, state.V, order, size, nl, q1, q2, l1, l2, m1, m2, R,
-                      float(w), float(params.phi), state.lower, state.upper)
-
-
-def learn_reference(params: Params, state: State, order: np.ndarray, nl: int,
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The readable numpy ``learn``: levels NL..2 in one vectorised block (steps 3-4); level 1
-    keeps its velocity."""
+    """Levels NL..2 learn in one vectorised block (steps 3-4): (members, every particle's
+    velocity after the generation, the members' new positions); level 1 keeps its
+    velocity."""
     size = level_bounds(state.X.shape[0], nl)[1]  # LS
     w = state.w if params.harmonised else 1.0
     # every exemplar comes from a higher level's start-of-generation position, so the
@@ -160,16 +125,9 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
-
     # the learners' new positions and costs (their velocities: pending_V); level 1 unchanged
-    P, J = absorb(state.X, state.fitness, state.rows, np.asarray(X, dtype=np.float64), fitness)
-    return _absorbed(params, state, X, fitness, P, J)
-
-
-def _absorbed(params: Params, state: State, X: np.ndarray, fitness: np.ndarray, P: np.ndarray,
-              J: np.ndarray) -> State:
-    """The rest of ``tell`` once the learners are absorbed into (P, J)."""
+    P, J = state.X.copy(), state.fitness.copy()
+    P[state.rows], J[state.rows] = X, fitness
     # best-so-far after every evaluation (strict "<"; docs/fidelity.md §L7)
     previous = state.best_f
     first = first_best(fitness)
@@ -182,7 +140,6 @@ def _absorbed(params: Params, state: State, X: np.ndarray, fitness: np.ndarray, 
                    records=records, rows=None, pending_V=None, choice=-1,
                    iteration=state.iteration + 1,
                    w=state.w * params.inertia_damping)
-
 
 
 def level_bounds(n: int, nl: int) -> np.ndarray:
@@ -211,32 +168,14 @@ def exemplar_ranks(level: int | np.ndarray, m: int, size: int,
             np.where(two, np.maximum(q1, q2), b * size + m2))
 
 
-@functools.lru_cache(maxsize=64)
-def level_highs(n: int, nl: int) -> tuple[np.ndarray, np.ndarray]:
-    """The exclusive bounds of ``exemplar_ranks``' level draws for ranks LS..n-1 (read-only):
-    max(level - 1, 1) and max(level - 2, 1)."""
-    size = n // nl
-    levels = np.minimum(np.arange(size, n) // size, nl - 1) + 1
-    highs = np.maximum(levels - 1, 1), np.maximum(levels - 2, 1)
-    for high in highs:
-        high.flags.writeable = False
-    return highs
-
-
 def level_probabilities(records: np.ndarray, pressure: float) -> np.ndarray:
-    """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow (the C
-    library's exp, ``numpy_float.exp_each``)."""
-    z = exp_each(pressure * (records - records.max()))
+    """p_k = exp(7 r_k) / sum_j exp(7 r_j), shifted by max r so exp cannot overflow.
+
+    The C library's exp of each item (``math.exp``), not ``np.exp``: numpy's SIMD exp (where
+    the CPU has AVX-512) need not agree with it to the last bit, which could move the
+    roulette's pick from one machine to another."""
+    z = np.array([math.exp(v) for v in (pressure * (records - records.max())).tolist()])
     return z / z.sum()
-
-
-def choose_level(records: np.ndarray, pressure: float, rng: np.random.Generator) -> int:
-    """``roulette(level_probabilities(records, pressure), rng)``: the same draw and index
-    (tested bit for bit), in compiled passes (``swarm_kernel``)."""
-    from uavbench.algorithms.swarm_kernel import level_shift, roulette_pick  # numba: first use
-
-    z = exp_each(level_shift(records, float(pressure)))
-    return roulette_pick(z, 1.0 - rng.random())
 
 
 def roulette(p: np.ndarray, rng: np.random.Generator) -> int:
@@ -254,43 +193,4 @@ def relative_improvement(previous: float, current: float) -> float:
     return abs(previous - current) / abs(previous)
 
 
-# tell(ask(...)) with the learners priced and absorbed in one compiled pass
-sweep = absorbing_sweep(ask, _absorbed, "rows", "llso")
-
-
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``sweep`` repeated in one compiled loop (``swarm_kernel.level_terrain_run``) until
-    ``iterations`` more generations are done or ``evaluations`` more learners are priced:
-    the same numbers, draws and state as that many ``sweep`` calls (tested). None where
-    ``sweep`` declines or without the generator's words."""
-    name, args = row_kernel
-    n = state.X.shape[0]
-    # a generation prices at least N - N // min(S) learners (the fewest: LS the largest)
-    count = iterations_left(iterations, evaluations, n - n // min(params.level_pool))
-    found = stream(rng)
-    if name != "terrain" or not state.initialised or count < 1 or found is None:
-        return None
-    from uavbench.algorithms.swarm_kernel import level_terrain_run  # numba loads only here
-
-    settings = (float(params.selection_pressure), float(params.phi),
-                float(params.inertia_damping), bool(params.harmonised))
-    (X, V, fitness, records, best_x, best_f, w, nl, done, finite, costs, rows,
-     bests) = level_terrain_run(state.X, state.V, state.fitness,
-                                np.array(state.records, dtype=np.float64),
-                                np.array(state.best_x, dtype=np.float64), float(state.best_f),
-                                float(state.w), settings,
-                                np.array(params.level_pool, dtype=np.int64), state.lower,
-                                state.upper, args, *found, count,
-                                -1 if evaluations is None else int(evaluations))
-    if not finite:
-        raise ValueError("llso sweep: the moved rows hold non-finite values (NaN or inf)")
-    state = evolve(state, X=X, V=V, fitness=fitness, records=records, best_x=best_x,
-                   best_f=float(best_f), w=w, iteration=state.iteration + done,
-                   levels=int(nl) if done else state.levels)
-    return state, costs, rows, bests
-
-
-ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(population_draws))
+ALGORITHM = Algorithm(name="llso", label="LL-PSO", Params=Params, init=init, ask=ask, tell=tell)

@@ -11,9 +11,7 @@ halves; in each half particles are paired at random, the loser of a pair learns 
 winner and a phase-dependent attractor a_k, winners pass unchanged, and only losers are
 evaluated (N / 2 per generation). Phase 1 (t/T < tau1): a_k = the mean of half k; phase 2
 (t/T < tau2): the "excellent particles of both halves" (``phase2_exemplar``); phase 3: the
-global best. The pairing and the loser update are one compiled pass
-(``algorithms/swarm_kernel.py``); ``learn_reference`` is the readable numpy version it is
-tested against bit for bit.
+global best.
 """
 
 from __future__ import annotations
@@ -25,18 +23,13 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
-    absorbing_sweep,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
     first_best,
-    iterations_left,
     stable_order,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import permutation, stream, uniform
 from uavbench.checks import check_bool, check_choice, check_positive_int, check_range
 
 
@@ -105,32 +98,9 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def learn(params: Params, state: State, attractors: np.ndarray,
           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pair, compete and move the losers, compiled: (losers, every particle's velocity after
-    the generation, the losers' new positions).
-
-    ``swarm_kernel.pair_move``: the same draws and numbers as ``learn_reference`` (tested
-    bit for bit); each half's permutation is the one ``compete`` draws.
-    """
-    from uavbench.algorithms.swarm_kernel import drawn_pair_move, pair_move  # numba: first use
-
-    first, second = state.halves
-    w = state.w if params.harmonised else 1.0
-    found = stream(rng) if first.dtype == second.dtype == np.int64 else None
-    if found is not None:  # the draws below, made in the compiled pass on the same words
-        return drawn_pair_move(*found, state.X, state.V, state.fitness, first, second,
-                               attractors, float(w), float(params.phi), state.lower,
-                               state.upper)
-    perm0, perm1 = permutation(rng, first), permutation(rng, second)
-    m = first.shape[0] // 2 + second.shape[0] // 2
-    R = uniform(rng, (3, m, state.X.shape[1]))  # r1, r2, r3: three consecutive (M, D) draws
-    return pair_move(state.X, state.V, state.fitness, perm0, perm1, attractors, R, float(w),
-                     float(params.phi), state.lower, state.upper)
-
-
-def learn_reference(params: Params, state: State, attractors: np.ndarray,
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The readable numpy ``learn``: each half vectorised over its pairs; winners keep their
-    velocities."""
+    """Pair, compete and move the losers, each half vectorised over its pairs: (losers, every
+    particle's velocity after the generation, the losers' new positions); winners keep
+    their velocities."""
     winners, losers, targets = [], [], []
     for k, half in enumerate(state.halves):
         w_k, l_k = compete(half, state.fitness, rng)
@@ -156,24 +126,15 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         first = stable_order(fitness)[0]
         return evolve(state, X=X, fitness=fitness, best_x=X[first],
                        best_f=float(fitness[first]), initialised=True)
-    from uavbench.algorithms.swarm_kernel import absorb  # numba loads on first use
-
     # the losers' new positions and costs (their velocities: pending_V); winners unchanged
-    P, J = absorb(state.X, state.fitness, state.losers, np.asarray(X, dtype=np.float64),
-                  fitness)
-    return _absorbed(params, state, X, fitness, P, J)
-
-
-def _absorbed(params: Params, state: State, X: np.ndarray, fitness: np.ndarray, P: np.ndarray,
-              J: np.ndarray) -> State:
-    """The rest of ``tell`` once the losers are absorbed into (P, J)."""
+    P, J = state.X.copy(), state.fitness.copy()
+    P[state.losers], J[state.losers] = X, fitness
     # best-so-far (strict "<"); winners were not moved, so only the losers can improve it
     first = first_best(fitness)
     if fitness[first] < state.best_f:
         state = evolve(state, best_x=X[first], best_f=float(fitness[first]))
     return evolve(state, X=P, V=state.pending_V, fitness=J, losers=None, pending_V=None,
                    iteration=state.iteration + 1, w=state.w * params.inertia_damping)
-
 
 
 def phase(params: Params, completed: int) -> int:
@@ -184,7 +145,7 @@ def phase(params: Params, completed: int) -> int:
 
 def random_halves(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """A random even split into P1 and P2 (N // 2 and the rest), indices ascending."""
-    perm = permutation(rng, n)
+    perm = rng.permutation(n)
     return np.sort(perm[: n // 2]), np.sort(perm[n // 2:])
 
 
@@ -200,28 +161,8 @@ def compete(members: np.ndarray, fitness: np.ndarray,
 
 
 def phase_attractors(params: Params, state: State, current: int) -> np.ndarray:
-    """a_k for the two halves (2, D), from the positions before any update (docs/fidelity.md §T3)
-
-    The same numbers as ``phase_attractors_reference`` (tested bit for bit): phase 1's half
-    means compiled (``swarm_kernel.half_means``), phase 2's single bests by a first-minimum
-    search instead of a sort (the same row: costs hold no NaN, the runner refuses it).
-    """
-    X, f = state.X, state.fitness
-    if current == 1 and X.shape[1] >= 2:  # the mean of each half (numpy's order of additions)
-        from uavbench.algorithms.swarm_kernel import half_means  # numba loads on first use
-
-        return half_means(X, *state.halves)
-    if current == 2 and params.phase2_exemplar != "top_q_mean":
-        bests = [h[first_best(f[h])] for h in state.halves]  # each half's best
-        if params.phase2_exemplar == "other_best":
-            return X[[bests[1], bests[0]]]
-        a = X[bests].mean(axis=0)
-        return np.stack([a, a])
-    return phase_attractors_reference(params, state, current)
-
-
-def phase_attractors_reference(params: Params, state: State, current: int) -> np.ndarray:
-    """The readable numpy ``phase_attractors``."""
+    """a_k for the two halves (2, D), from the positions before any update (docs/fidelity.md
+    §T3)."""
     X, f = state.X, state.fitness
     if current == 1:  # the mean of each half: CSO run in each half separately
         return np.stack([X[h].mean(axis=0) for h in state.halves])
@@ -235,50 +176,5 @@ def phase_attractors_reference(params: Params, state: State, current: int) -> np
     return np.stack([a, a])
 
 
-# tell(ask(...)) with the losers priced and absorbed in one compiled pass
-sweep = absorbing_sweep(ask, _absorbed, "losers", "tpcso")
-
-EXEMPLARS = ("mean_of_bests", "other_best", "top_q_mean")  # swarm_kernel's exemplar codes
-
-
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``sweep`` repeated in one compiled loop (``swarm_kernel.pair_terrain_run``) until
-    ``iterations`` more generations are done or ``evaluations`` more losers are priced: the
-    same numbers, draws and state as that many ``sweep`` calls (tested). None where ``sweep``
-    declines, for D = 1 (numpy's pairwise half means) or without the generator's words."""
-    name, args = row_kernel
-    n, dim = state.X.shape
-    first, second = state.halves
-    m = first.shape[0] // 2 + second.shape[0] // 2
-    count = iterations_left(iterations, evaluations, m)
-    found = stream(rng) if first.dtype == second.dtype == np.int64 else None
-    if name != "terrain" or not state.initialised or dim < 2 or count < 1 or found is None:
-        return None
-    from uavbench.algorithms.swarm_kernel import pair_terrain_run  # numba loads only here
-
-    settings = (float(params.inertia_damping), bool(params.harmonised), float(params.phi),
-                int(params.iterations), float(params.tau1), float(params.tau2),
-                EXEMPLARS.index(params.phase2_exemplar), int(params.top_q),
-                params.split == "resplit")
-    (X, V, fitness, first, second, best_x, best_f, w, done, finite, costs,
-     bests) = pair_terrain_run(state.X, state.V, state.fitness, first, second,
-                               np.array(state.best_x, dtype=np.float64), float(state.best_f),
-                               float(state.w), settings, state.lower, state.upper, args,
-                               *found, int(state.iteration), count)
-    if not finite:
-        raise ValueError("tpcso sweep: the moved rows hold non-finite values (NaN or inf)")
-    state = evolve(state, X=X, V=V, fitness=fitness, halves=(first, second), best_x=best_x,
-                   best_f=float(best_f), w=w, iteration=state.iteration + done)
-    return state, costs.reshape(-1), np.full(done, costs.shape[1], dtype=np.int64), bests
-
-
-def initial_draws(params: Params, dim: int) -> tuple[int, int, int]:
-    """``init``'s draws for ``box_redraws``: N positions, then the halves' permutation of N."""
-    return params.population_size, 0, params.population_size
-
-
 ALGORITHM = Algorithm(name="tpcso", label="TPCSO (reconstructed)", Params=Params, init=init,
-                      ask=ask, tell=tell, reconstructed=True, sweep=sweep, sweeps=sweeps,
-                      redraws=box_redraws(initial_draws))
+                      ask=ask, tell=tell, reconstructed=True)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from bits import same_bits
 from recording import Recording
 
 from uavbench.algorithms import de, ga
@@ -186,6 +188,92 @@ def test_ga_roulette_weights_and_inf_guard() -> None:
     assert (picks == 0).all()                                    # weight 0 is never drawn
     picks = ga.select(params, np.full(3, np.inf), -np.inf, 3000, np.random.default_rng(0))
     assert np.bincount(picks, minlength=3).min() > 900
+
+
+def test_ga_roulette_weights_by_the_masked_rule() -> None:
+    # P_i ~ exp(-beta J_i / J_worst) by the C library's exp, 0 for J_i = inf, uniform over
+    # the finite costs where no weight is positive (J_worst <= 0, beta = 0 on all-inf, ...)
+    for fitness in (np.array([1.0, 2.0, np.inf]), np.full(3, np.inf), np.array([0.0, 0.0, 1.0])):
+        for worst in (-np.inf, 0.0, 2.0, 1e-300):
+            for pressure in (0.0, 8.0, 1e3):
+                finite = np.isfinite(fitness)
+                ref = np.zeros(3)
+                if np.isfinite(worst) and worst > 0:
+                    ref[finite] = [math.exp(v) for v in -pressure * fitness[finite] / worst]
+                if not ref.sum() > 0:
+                    ref = finite.astype(np.float64) if finite.any() else np.ones(3)
+                assert same_bits(ga.roulette_weights(fitness, worst, pressure), ref / ref.sum())
+    f = np.random.default_rng(0).random(500) * 100
+    e = np.array([math.exp(v) for v in -8.0 * f / 100.0])
+    assert same_bits(ga.roulette_weights(f, 100.0, 8.0), e / e.sum())
+
+
+def test_ga_exp_each_is_the_c_library_exp() -> None:
+    x = np.concatenate([(np.random.default_rng(1).random(1000) - 0.8) * 900,
+                        [-np.inf, -0.0, 0.0, 709.0, 710.0, np.inf]])
+    expected = [math.exp(v) if v < 709.8 else math.inf for v in x.tolist()]
+    assert same_bits(ga.exp_each(x), np.array(expected))      # an overflow is inf, no error
+    assert ga.exp_each(np.array([-np.inf]))[0] == 0.0          # an infinite cost weighs 0
+
+
+def test_ga_roulette_parents_by_hand() -> None:
+    P = np.array([0.25, 0.0, 0.5, 0.25])                       # cumsum 0.25, 0.25, 0.75, 1
+    r = np.array([0.0, 0.75, 0.74, 0.5, 0.25, np.nextafter(1.0, 0.0)])
+    # (1 - r) = 1, 0.25, 0.26, 0.5, 0.75, ~0: the first i with cumsum_i >= (1 - r) sum(P)
+    expected = [3, 0, 2, 2, 2, 0]
+    np.testing.assert_array_equal(ga.roulette_parents(P, r), expected)
+    np.testing.assert_array_equal(ga.roulette_parents(4.0 * P, r), expected)  # unnormalised
+    np.testing.assert_array_equal(ga.roulette_parents(np.ones(1), r), np.zeros(6))
+
+
+def _wheel(P: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The roulette wheel one spin at a time: the first i with cumsum(P)_i >= (1 - r) sum."""
+    c = np.cumsum(P)
+    return np.array([next((i for i in range(len(P)) if c[i] >= (1.0 - u) * c[-1]),
+                          len(P) - 1) for u in r])
+
+
+@pytest.mark.parametrize("kind", ["smooth", "inf", "allinf", "nonpositive"])
+def test_ga_roulette_select_spins_the_wheel_on_the_generator(kind: str) -> None:
+    rng = np.random.default_rng(9)
+    params = ga.Params()
+    for _ in range(5):
+        fitness = np.sort(rng.random(500)) * 100 + 1.0
+        worst = float(fitness[-1])
+        if kind == "inf":
+            fitness[400:] = np.inf
+        if kind == "allinf":
+            fitness[:], worst = np.inf, -np.inf
+        if kind == "nonpositive":
+            fitness, worst = fitness - 200.0, -99.0
+        seed = int(rng.integers(1 << 30))
+        picks = ga.select(params, fitness, worst, 350, np.random.default_rng(seed))
+        P = ga.roulette_weights(fitness, worst, params.selection_pressure)
+        np.testing.assert_array_equal(picks, _wheel(P, np.random.default_rng(seed).random(350)))
+
+
+def test_ga_mutate_and_offspring_by_hand() -> None:
+    # the genes of the smallest keys, in key order, get sigma_j times the row's normals
+    keys, normals = np.array([[0.5, 0.1, 0.9, 0.3]]), np.array([[2.0, -1.0]])
+    sigma = np.array([1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_array_equal(ga.mutate(np.ones((1, 4)), keys, normals, sigma),
+                                  [[1.0, 5.0, 1.0, -3.0]])
+    # children of (x0, x1), then the mutant of x1, clipped to [0, 7]^2 (sigma = 0.5 * 7)
+    X = np.array([[0.0, 2.0], [4.0, 6.0]])
+    Y = ga.offspring(X, np.array([0, 1]), np.array([[0.25, -0.4]]), np.array([1]),
+                     np.array([[0.2, 0.1]]), np.array([[1.0]]), 0.5, np.zeros(2),
+                     np.full(2, 7.0))
+    np.testing.assert_allclose(Y, [[3.0, 7.0], [1.0, 0.4], [4.0, 7.0]], rtol=0, atol=1e-12)
+
+
+def test_ga_gaussian_mutation_is_mutate_of_its_draws() -> None:
+    rng, again = np.random.default_rng(2), np.random.default_rng(2)
+    X, sigma = np.random.default_rng(0).random((20, 6)), np.linspace(0.1, 0.6, 6)
+    keys, normals = ga.mutation_draws(again, 20, 6, 2)   # sort keys (20, 6), then N(0, 1)
+    assert same_bits(ga.gaussian_mutation(X, 2, sigma, rng), ga.mutate(X, keys, normals, sigma))
+    twin = np.random.default_rng(2)
+    assert same_bits(keys, twin.random((20, 6))) and same_bits(normals,
+                                                               twin.standard_normal((20, 2)))
 
 
 def test_ga_offspring_counts() -> None:

@@ -94,6 +94,10 @@ def test_llso_generation_against_hand_replay(harmonised: bool) -> None:
         np.testing.assert_array_equal(told.X[i], state.X[i])
         np.testing.assert_array_equal(told.V[i], state.V[i])
     assert told.fitness[1] == 1.0 and told.fitness[5] == 2.0
+    # the learners take their new positions, costs and velocities (tell's scatter)
+    np.testing.assert_array_equal(told.X[members], X_new)
+    np.testing.assert_array_equal(told.fitness[members], new_f)
+    np.testing.assert_array_equal(told.V[members], v)
     assert told.best_f == 0.5 and told.records[0] == pytest.approx(0.5)   # |1 - 0.5| / 1
     assert told.iteration == 1 and told.levels == 3
 
@@ -196,6 +200,9 @@ def test_tpcso_generation_against_hand_replay(iteration: int, attractor: str) ->
     told = tpcso.tell(params, asked, X_new, np.full(4, 9.0))
     np.testing.assert_array_equal(told.X[win], state.X[win])  # winners pass unchanged
     np.testing.assert_array_equal(told.fitness[win], fitness[win])
+    np.testing.assert_array_equal(told.X[lose], X_new)        # losers absorbed, with their v
+    np.testing.assert_array_equal(told.fitness[lose], np.full(4, 9.0))
+    np.testing.assert_allclose(told.V[lose], v, rtol=0, atol=1e-15)
     assert told.iteration == iteration + 1
 
 
