@@ -24,20 +24,15 @@ from uavbench.algorithms import pso
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
     first_best,
     improve_personal_best,
-    iterations_left,
     stable_order,
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask, distinct_others, trial_vectors
-from uavbench.algorithms.normal import compiled, standard_cauchy
-from uavbench.algorithms.uniform import stream, uniform
 from uavbench.checks import check_positive_int, check_range
 
 
@@ -96,10 +91,10 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         # adaptive Cauchy perturbation of g (docs/fidelity.md §H2):
         # g' = clip(g + lambda_t (X_U - X_L) o c)
         lam = params.cauchy_scale * max(0.0, 1.0 - t / params.iterations)
-        c = standard_cauchy(rng, state.best_x.shape[0])
+        c = rng.standard_cauchy(state.best_x.shape[0])
         return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)
-        R1, R2 = uniform(rng, (2, *state.X.shape))  # = two consecutive draws of X's shape
+        R1, R2 = rng.random((2, *state.X.shape))  # = two consecutive draws of X's shape
         V, X = pso.move(params, state, R1, R2, slice(None))
         return evolve(state, pending_V=V), X
     # even iteration: DE/rand/1/bin on the personal-best archive, clipped (docs/fidelity.md §H2)
@@ -134,7 +129,6 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     return evolve(state, Xp=Xp, Jp=Jp, cauchy_next=True, **changes)
 
 
-
 def with_best(state: State) -> State:
     """g <- the best personal best if strictly better than g (eqs. 11a, 12; stable order)."""
     first = first_best(state.Jp)  # stable_order(J_p)[0]
@@ -145,19 +139,6 @@ def with_best(state: State) -> State:
 
 def improve(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarray, f: np.ndarray,
             move: bool) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, int]:
-    """``improve_reference`` in one compiled pass (``acvdepso_kernel.improve_kernel``)."""
-    from uavbench.algorithms.acvdepso_kernel import improve_kernel  # numba loads on first use
-
-    c = np.ascontiguousarray
-    X_new, Xp, Jp, first = improve_kernel(c(X, dtype=np.float64), c(Y, dtype=np.float64),
-                                          c(Xp, dtype=np.float64), c(Jp, dtype=np.float64),
-                                          c(f, dtype=np.float64), move)
-    return (X_new if move else None), Xp, Jp, int(first)
-
-
-def improve_reference(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarray,
-                      f: np.ndarray,
-                      move: bool) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, int]:
     """Candidates Y priced f: personal bests on strict improvement (eq. 19); with ``move``
     the improved rows of the positions X follow (the DE move, else None). Returns the new
     (X, X_p, J_p) and the first row of least J_p (eqs. 11a, 12: ``stable_order(J_p)[0]``)."""
@@ -169,53 +150,9 @@ def improve_reference(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarr
 
 def cauchy_step(g: np.ndarray, scale: float, c: np.ndarray, lower: np.ndarray,
                 upper: np.ndarray) -> np.ndarray:
-    """``cauchy_step_reference`` in one compiled pass (``acvdepso_kernel.cauchy_kernel``)."""
-    from uavbench.algorithms.acvdepso_kernel import cauchy_kernel  # numba loads on first use
-
-    a = np.ascontiguousarray
-    return cauchy_kernel(a(g, dtype=np.float64), float(scale), a(c, dtype=np.float64),
-                         a(lower, dtype=np.float64), a(upper, dtype=np.float64))
-
-
-def cauchy_step_reference(g: np.ndarray, scale: float, c: np.ndarray, lower: np.ndarray,
-                          upper: np.ndarray) -> np.ndarray:
     """g' = clip(g + lambda_t (X_U - X_L) o c) as one row (1, D) (docs/fidelity.md §H2)."""
     return clip_to_box(g + scale * (upper - lower) * c, lower, upper)[None, :]
 
 
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``tell(ask(...))``'s two pairs per iteration repeated in one compiled loop
-    (``acvdepso_kernel.terrain_run``) until ``iterations`` more iterations are done or
-    ``evaluations`` more rows are priced: the same numbers, draws and state as asking and
-    telling (tested). None mid-iteration, before the first ``tell``, for another kernel than
-    the terrain problem's, or where a draw would be numpy's."""
-    name, args = row_kernel
-    n = state.X.shape[0]
-    count = iterations_left(iterations, evaluations, n + 1)
-    found = stream(rng) if compiled() else None
-    if name != "terrain" or not state.initialised or state.cauchy_next or count < 1 or \
-            found is None:
-        return None
-    from uavbench.algorithms.acvdepso_kernel import terrain_run  # numba loads only here
-
-    settings = (float(params.cognitive), float(params.social), params.boundary == "mirror",
-                float(params.inertia_damping), float(params.de_scale),
-                float(params.de_crossover), float(params.cauchy_scale),
-                int(params.iterations))
-    X, V, Xp, Jp, best_x, best_f, w, done, finite, costs, bests = terrain_run(
-        state.X.copy(), state.V.copy(), state.Xp.copy(), state.Jp.copy(),
-        np.array(state.best_x, dtype=np.float64), float(state.best_f), float(state.w),
-        int(state.iteration), settings, state.vmax, state.lower, state.upper, args, *found,
-        count)
-    if not finite:
-        raise ValueError("acvdepso sweep: a candidate holds non-finite values (NaN or inf)")
-    state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=best_x, best_f=float(best_f), w=w,
-                   iteration=state.iteration + done, pending_V=None)
-    return state, costs.reshape(-1), np.full(done, n + 1, dtype=np.int64), bests
-
-
 ALGORITHM = Algorithm(name="acvdepso", label="ACVDEPSO (reconstructed)", Params=Params,
-                      init=init, ask=ask, tell=tell, reconstructed=True, sweeps=sweeps,
-                      redraws=box_redraws(pso.initial_draws))
+                      init=init, ask=ask, tell=tell, reconstructed=True)

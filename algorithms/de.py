@@ -15,12 +15,6 @@ earlier targets that was really replaced. Every kept trial then saw exactly what
 particle-by-particle loop shows it; the rest are discarded unseen (``State.discarded``) and
 asked again. The result equals the sequential loop with N function evaluations per
 generation; the discarded rows cost wall time only, and few when few trials are accepted.
-
-Where the problem has a compiled one-row cost and the run allows it (``run(...,
-row_kernels=True)``, as stored runs do), ``sweep`` runs a whole generation in one compiled
-pass instead (``de_kernel.in_place_terrain_sweep``): blocks of independent trials priced
-together, the trials that depend on the block's earlier targets alone in their turn; the
-same numbers, with nothing discarded.
 """
 
 from __future__ import annotations
@@ -32,17 +26,12 @@ import numpy as np
 from uavbench.algorithms.base import (
     Algorithm,
     StateBase,
-    Sweeps,
     as_bounds,
-    box_redraws,
     clip_to_box,
     evolve,
     first_best,
-    iterations_left,
-    population_draws,
     uniform_in_box,
 )
-from uavbench.algorithms.uniform import integers, stream, uniform, uniform_between
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 
@@ -125,16 +114,6 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
 
 
 def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
-    """``distinct_others_reference`` with the skipping compiled (``de_kernel.skip_taken``)."""
-    from uavbench.algorithms.de_kernel import skip_taken  # numba loads on first use
-
-    draws = np.empty((n, k), dtype=np.int64)
-    for j in range(k):  # the same draws, in the same order, as the reference
-        draws[:, j] = integers(rng, n - 1 - j, n)
-    return skip_taken(draws)
-
-
-def distinct_others_reference(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
     """(n, k) indices: row i holds k distinct values of {0..n-1} \\ {i}, uniformly drawn.
 
     Value j is drawn from the n - 1 - j candidates left, then shifted past the indices
@@ -151,62 +130,21 @@ def distinct_others_reference(rng: np.random.Generator, n: int, k: int) -> np.nd
 
 def draw_generation(params: Params, n: int, dim: int,
                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``draw_generation_numpy`` in one compiled pass (``de_kernel.drawn_generation``), its
-    draws made there on the generator's own words: the same arrays and state (tested);
-    numpy's draws where that cannot be done."""
-    found = stream(rng) if n >= 4 and np.ndim(params.crossover_rate) == 0 and \
-        np.isfinite(params.scale_max - params.scale_min) else None
-    if found is None:
-        return draw_generation_numpy(params, n, dim, rng)
-    from uavbench.algorithms.de_kernel import drawn_generation  # numba loads on first use
-
-    return drawn_generation(*found, n, dim, float(params.scale_min), float(params.scale_max),
-                            float(params.crossover_rate))
-
-
-def draw_generation_numpy(params: Params, n: int, dim: int,
-                          rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One generation's randoms, in this order: donors, beta, crossover mask (with j_rand)."""
     # donors a, b, c distinct and != i (DE/rand/1)
     donors = distinct_others(rng, n, 3)
     # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
-    scale = uniform_between(rng, params.scale_min, params.scale_max, (n, dim))
+    scale = params.scale_min + (params.scale_max - params.scale_min) * rng.random((n, dim))
     return donors, scale, binomial_mask(rng, n, dim, params.crossover_rate)
-
-
-def draw_raw(params: Params, n: int, dim: int, rng: np.random.Generator
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``draw_generation``'s draws before they become beta and the mask: the donors, beta's
-    U[0,1) (N, D), the crossover's U[0,1) (N, D) and j_rand (N,), in its order, so the
-    generator ends where ``draw_generation`` leaves it (``de_kernel.raw_generation``,
-    compiled on the generator's words; numpy's draws where that cannot be done)."""
-    found = stream(rng) if n >= 4 else None
-    if found is None:
-        return (distinct_others(rng, n, 3), uniform(rng, (n, dim)), uniform(rng, (n, dim)),
-                integers(rng, dim, n))
-    from uavbench.algorithms.de_kernel import raw_generation  # numba loads on first use
-
-    return raw_generation(*found, n, dim)
 
 
 def binomial_mask(rng: np.random.Generator, n: int, dim: int,
                   rate: float | np.ndarray) -> np.ndarray:
     """Binomial crossover: the mutant where U[0,1) <= CR, and at j_rand (docs/fidelity.md §D1).
 
-    One CR for all: ``binomial_mask_reference`` in one compiled pass
-    (``de_kernel.mask_kernel``); a CR per row or entry (SHADE's): the reference itself.
+    U[0,1) (n, D) is drawn first, then j_rand (n,); ``rate`` is one CR, or one per row or
+    entry (SHADE's), broadcast against (n, D).
     """
-    if np.ndim(rate) != 0:
-        return binomial_mask_reference(rng, n, dim, rate)
-    from uavbench.algorithms.de_kernel import mask_kernel  # numba loads on first use
-
-    U = uniform(rng, (n, dim))
-    return mask_kernel(U, float(rate), integers(rng, dim, n))
-
-
-def binomial_mask_reference(rng: np.random.Generator, n: int, dim: int,
-                            rate: float | np.ndarray) -> np.ndarray:
-    """The readable binomial mask: U[0,1) (n, D) <= CR, then True at j_rand (n,)."""
     cross = rng.random((n, dim)) <= rate
     cross[np.arange(n), rng.integers(0, dim, size=n)] = True
     return cross
@@ -227,20 +165,6 @@ def exact_prefix(donors: np.ndarray, start: int, accept: np.ndarray) -> int:
 
 def trial_vectors(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,
                   cross: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """``trial_vectors_reference`` in one compiled pass (``de_kernel.trial_kernel``)."""
-    from uavbench.algorithms.de_kernel import trial_kernel  # numba loads on first use
-
-    start, stop, _ = rows.indices(X.shape[0])
-    c = np.ascontiguousarray
-    # (a broadcast scale, ACVDEPSO's one F, is copied out: the kernel's contiguous loop
-    # is faster than its strided one by more than the copy)
-    return trial_kernel(c(X), start, stop, c(donors, dtype=np.int64), c(scale), c(cross),
-                        c(lower), c(upper))
-
-
-def trial_vectors_reference(X: np.ndarray, rows: slice, donors: np.ndarray, scale: np.ndarray,
-                            cross: np.ndarray, lower: np.ndarray,
-                            upper: np.ndarray) -> np.ndarray:
     """Trials u_i of the targets in ``rows`` against the population ``X`` (docs/fidelity.md §D1)."""
     a, b, c = donors[rows].T
     # mutation y = x_a + beta o (x_b - x_c), clipped to the box (YPEA107)
@@ -251,25 +175,11 @@ def trial_vectors_reference(X: np.ndarray, rows: slice, donors: np.ndarray, scal
 
 def settle(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.ndarray, start: int,
            donors: np.ndarray | None, strict: bool) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """``settle_reference`` in one compiled pass (``de_kernel.settle_kernel``)."""
-    from uavbench.algorithms.de_kernel import settle_kernel  # numba loads on first use
-
-    c = np.ascontiguousarray
-    D = np.empty((0, 3), dtype=np.int64) if donors is None else c(donors, dtype=np.int64)
-    P, J, kept, first = settle_kernel(c(P, dtype=np.float64), c(J, dtype=np.float64),
-                                      c(U, dtype=np.float64), c(f_trials, dtype=np.float64),
-                                      start, D, donors is not None, strict)
-    return P, J, int(kept), int(first)
-
-
-def settle_reference(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.ndarray,
-                     start: int, donors: np.ndarray | None,
-                     strict: bool) -> tuple[np.ndarray, np.ndarray, int, int]:
     """Trials U of targets start.. priced f_trials: greedy selection (strict "<" or "<="),
     where ``donors`` is given only the exact prefix of them (in place, ``exact_prefix``).
 
-    Returns the new population and costs, how many trials were kept, and the first kept
-    trial of least cost (``first_best``).
+    Returns the new population and costs (copies), how many trials were kept, and the
+    first kept trial of least cost (``first_best``).
     """
     accept = f_trials < J[start:start + len(f_trials)] if strict else \
         f_trials <= J[start:start + len(f_trials)]
@@ -281,70 +191,4 @@ def settle_reference(P: np.ndarray, J: np.ndarray, U: np.ndarray, f_trials: np.n
     return P, J, kept, first_best(f_trials[:kept])
 
 
-def sweep(params: Params, state: State, rng: np.random.Generator,
-          row_kernel: tuple[str, tuple]) -> tuple[State, np.ndarray] | None:
-    """One in-place generation priced through a compiled cost, nothing discarded, or None.
-
-    The runner calls it (``run(..., row_kernels=True)``) with the problem's ``row_kernel()``
-    and counts and checks the N costs it returns: the generation's randoms drawn as ``ask``
-    draws them, then the sequential target loop (``de_kernel.in_place_terrain_sweep``), so
-    ``ask``/``tell``'s numbers with no trial discarded (tested). None (ask and tell) for
-    generational replacement, mid-generation, before the first ``tell``, a crossover rate
-    that is not one number, or for a kernel other than the terrain problem's
-    ``("terrain", args)``.
-    """
-    name, args = row_kernel
-    if name != "terrain" or params.replacement != "in_place" or not state.initialised \
-            or state.cursor != 0 or np.ndim(params.crossover_rate) != 0:
-        return None
-    from uavbench.algorithms.de_kernel import in_place_terrain_sweep  # numba loads only here
-
-    n, dim = state.X.shape
-    # the generation's draws as drawn: the sweep forms beta and the mask (draw_generation's)
-    donors, beta_u, cross_u, j_rand = draw_raw(params, n, dim, rng)
-    X, J = state.X.copy(), state.fitness.copy()
-    best_x = np.array(state.best_x, dtype=np.float64)
-    costs, best_f, finite = in_place_terrain_sweep(
-        X, J, donors, beta_u, float(params.scale_min),
-        float(params.scale_max) - float(params.scale_min), cross_u,
-        float(params.crossover_rate), j_rand, state.lower, state.upper,
-        params.selection == "strict", best_x, float(state.best_f), args)
-    if not finite:
-        raise ValueError("de sweep: a trial holds non-finite values (NaN or inf)")
-    if best_f < state.best_f:
-        state = evolve(state, best_x=best_x, best_f=float(best_f))
-    return evolve(state, X=X, fitness=J, iteration=state.iteration + 1), costs
-
-
-def sweeps(params: Params, state: State, rng: np.random.Generator,
-           row_kernel: tuple[str, tuple], iterations: int | None,
-           evaluations: int | None) -> Sweeps | None:
-    """``sweep`` repeated in one compiled loop (``de_kernel.in_place_terrain_run``) until
-    ``iterations`` more generations are done or ``evaluations`` more rows are priced: the
-    same numbers, draws and state as that many ``sweep`` calls (tested). None where
-    ``sweep`` declines or ``draw_generation`` would draw in numpy."""
-    name, args = row_kernel
-    n, dim = state.X.shape
-    count = iterations_left(iterations, evaluations, n)
-    found = stream(rng) if n >= 4 and np.ndim(params.crossover_rate) == 0 and \
-        np.isfinite(params.scale_max - params.scale_min) else None
-    if name != "terrain" or params.replacement != "in_place" or not state.initialised \
-            or state.cursor != 0 or count < 1 or found is None:
-        return None
-    from uavbench.algorithms.de_kernel import in_place_terrain_run  # numba loads only here
-
-    X, J = state.X.copy(), state.fitness.copy()
-    best_x = np.array(state.best_x, dtype=np.float64)
-    best_f, done, finite, costs, bests = in_place_terrain_run(
-        X, J, state.lower, state.upper, params.selection == "strict", best_x,
-        float(state.best_f), args, *found, count, float(params.scale_min),
-        float(params.scale_max), float(params.crossover_rate))
-    if not finite:
-        raise ValueError("de sweep: a trial holds non-finite values (NaN or inf)")
-    state = evolve(state, X=X, fitness=J, best_x=best_x, best_f=float(best_f),
-                   iteration=state.iteration + done)
-    return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
-
-
-ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell,
-                      sweep=sweep, sweeps=sweeps, redraws=box_redraws(population_draws))
+ALGORITHM = Algorithm(name="de", label="DE", Params=Params, init=init, ask=ask, tell=tell)

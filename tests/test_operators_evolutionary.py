@@ -75,6 +75,17 @@ def test_exact_prefix() -> None:
     assert de.exact_prefix(donors, 4, none[4:]) == 3
 
 
+def test_first_best_is_the_first_row_of_the_stable_order() -> None:
+    # settle's best kept trial: np.argmin's first least row, all-inf giving row 0
+    from uavbench.algorithms.base import first_best, stable_order
+
+    rng = np.random.default_rng(0)
+    cases = [np.full(5, np.inf), np.array([3.0, 1.0, 1.0, np.inf, 1.0]),
+             np.round(rng.random(200), 1), np.where(rng.random(50) < 0.7, np.inf, 2.0)]
+    for f in cases:
+        assert first_best(f) == stable_order(f)[0]
+
+
 def _de_state(X: np.ndarray, fitness: np.ndarray) -> de.State:
     lower, upper = np.full(2, -10.0), np.full(2, 10.0)
     return de.State(lower=lower, upper=upper, X=X, fitness=fitness, best_x=X[0],
