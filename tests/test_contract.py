@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from uavbench.algorithms import ALGORITHMS
-from uavbench.algorithms.base import box_redraws
 from uavbench.experiments.runner import Budget, run
 from uavbench.problems import Sphere
 from uavbench.testing import RULES, ContractError, check_algorithm
@@ -57,20 +56,20 @@ def test_the_kit_names_the_rule_a_broken_copy_breaks():
         check_algorithm(replace(algorithm, tell=tell_without_counting), _small("pso", 20),
                         max_rows_per_iteration=100)
 
-    def sweeps_without_damping(params, state, rng, row_kernel, iterations, evaluations):
-        # the compiled loop, but the inertia weight left undamped: a different run
-        done = algorithm.sweeps(replace(params, inertia_damping=1.0), state, rng, row_kernel,
-                                iterations, evaluations)
-        return done
 
-    with pytest.raises(ContractError, match=r"^\[compiled loops\]"):
-        check_algorithm(replace(algorithm, sweeps=sweeps_without_damping), _small("pso", 20),
-                        rules=["compiled loops"])
-    # redraws that leave out init's uniform velocities: init draws elsewhere
-    forgetful = box_redraws(lambda params, dim: (params.population_size, 0, 0))
-    with pytest.raises(ContractError, match=r"^\[compiled loops\].*redraws drew otherwise"):
-        check_algorithm(replace(algorithm, redraws=forgetful), _small("pso", 20),
-                        rules=["compiled loops"])
+
+def test_the_kit_names_a_fused_loop_that_is_not_the_generic_run(monkeypatch):
+    from uavbench.fused import FUSED
+    from uavbench.fused.terrain import pso_iterations
+
+    def without_damping(params, state, rng, problem, iterations, evaluations):
+        # the fused loop, but the inertia weight left undamped: a different run
+        return pso_iterations(replace(params, inertia_damping=1.0), state, rng, problem,
+                              iterations, evaluations)
+
+    monkeypatch.setitem(FUSED, ("pso", "terrain"), without_damping)
+    with pytest.raises(ContractError, match=r"^\[fused loops\]"):
+        check_algorithm(ALGORITHMS["pso"], _small("pso", 20), rules=["fused loops"])
 
 
 @pytest.mark.parametrize("key", KEYS)
