@@ -4,6 +4,9 @@
 - the generic protocol (``experiments/*.py``) imports neither the façade game nor flight;
   the analysis side (``paper_figures``) imports no runner, only the store's schema and files;
 - validation helpers are defined once, in ``checks.py``;
+- ``problems/`` has no import cycle, imports inside functions counted, and the terrain room
+  imports downward only: DEMs and the cost; encoding and scenario; the problem; generator
+  and suite (a higher layer hands a lower one what it needs through a registry);
 - every package folder is listed in pyproject's ``packages``;
 - the wheel holds only ``uavbench`` (default tier) and, installed alone into a fresh virtual
   environment, runs, sweeps and reports from an empty directory (slow tier).
@@ -136,3 +139,122 @@ def test_the_wheel_alone_runs_sweeps_and_reports_from_an_empty_directory(wheel, 
     bare = subprocess.run([str(python), "-c", "import algorithms"], cwd=work, env=env,
                           capture_output=True, text=True)
     assert bare.returncode != 0 and "No module named 'algorithms'" in bare.stderr
+
+
+# ---- the problems room: imports form layers, no cycle (imports inside functions count) ------
+
+PROBLEMS = "uavbench.problems"
+
+
+def _module_names(folder: Path, prefix: str) -> dict[str, Path]:
+    """Dotted module name -> file, for every .py under ``folder`` (a package: its __init__)."""
+    names = {}
+    for path in folder.rglob("*.py"):
+        if SKIP & set(path.relative_to(ROOT).parts) or "__pycache__" in path.parts:
+            continue
+        parts = path.relative_to(folder).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        names[".".join((prefix, *parts))] = path
+    return names
+
+
+def _import_graph(folder: Path, prefix: str) -> dict[str, set[str]]:
+    """Module -> the modules under ``prefix`` it imports, anywhere in its file.
+
+    ``from pkg import x`` imports the package ``pkg`` (its __init__), and the module ``pkg.x``
+    too where there is one; ``import a.b.c`` imports the longest known module of a.b.c;
+    relative imports are resolved against the importing module's package."""
+    modules = _module_names(folder, prefix)
+    graph: dict[str, set[str]] = {name: set() for name in modules}
+
+    def known(dotted: str) -> str | None:
+        parts = dotted.split(".")
+        for end in range(len(parts), 0, -1):
+            candidate = ".".join(parts[:end])
+            if candidate in modules:
+                return candidate
+        return None
+
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            targets: list[str] = []
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")
+                    base = base[:len(base) - node.level + 1]
+                    module = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    module = node.module or ""
+                targets = [module] + [f"{module}.{alias.name}" for alias in node.names
+                                      if f"{module}.{alias.name}" in modules]
+            for target in targets:
+                if target == prefix or target.startswith(prefix + "."):
+                    found = known(target)
+                    if found is not None:
+                        graph[name].add(found)
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as [a, b, ..., a], or None (depth-first, colouring the nodes)."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return path[path.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        path.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def test_the_problems_room_has_no_import_cycle():
+    graph = _import_graph(ROOT / "problems", PROBLEMS)
+    assert f"{PROBLEMS}.terrain.dem" in graph and f"{PROBLEMS}.facade.problem" in graph
+    assert graph[f"{PROBLEMS}.terrain.suite"]  # imports inside functions are seen too
+    cycle = _cycle(graph)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle or [])
+
+
+def test_the_cycle_finder_finds_a_cycle_and_its_members():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    assert _cycle({"p": {"p.m"}, "p.m": {"p"}}) == ["p", "p.m", "p"]
+
+
+# the terrain room's layers, lowest first: a module imports only its own layer or lower ones
+TERRAIN_LAYERS = (
+    ("tables", "dem", "download", "cost", "kernel"),
+    ("encoding", "scenario"),
+    ("problem",),
+    ("generator", "suite", "suite_cli", "cli", "__main__"),
+)
+
+
+def test_the_terrain_room_imports_downward_only():
+    graph = _import_graph(ROOT / "problems", PROBLEMS)
+    terrain = f"{PROBLEMS}.terrain"
+    layer = {f"{terrain}.{m}": rank for rank, names in enumerate(TERRAIN_LAYERS) for m in names}
+    files = {name for name in graph if name.startswith(terrain + ".")}
+    assert files <= set(layer), sorted(files - set(layer))  # every module has a layer
+    upward = [(name, target) for name in sorted(files) for target in sorted(graph[name])
+              if target == terrain or layer.get(target, -1) > layer[name]]
+    assert upward == []

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from uavbench.problems.base import as_swarm
-from uavbench.problems.facade import cost
+from uavbench.problems.facade.cost import player_terms, total_cost
 from uavbench.problems.facade.scene import FacadeScene
 
 RIVAL_INITS = ("straight_line", "start")
@@ -61,10 +61,10 @@ class FacadePlayerProblem:
         return np.concatenate([start, X.reshape(n, self.scene.waypoints, 3), target], axis=1)
 
     def terms(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        return cost.player_terms(self.scene, self.player, self.paths(X), self.rivals)
+        return player_terms(self.scene, self.player, self.paths(X), self.rivals)
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
-        return cost.total_cost(self.scene, self.terms(X))
+        return total_cost(self.scene, self.terms(X))
 
     def decode(self, x: np.ndarray) -> np.ndarray:
         return self.paths(np.asarray(x, dtype=np.float64).reshape(1, -1))[0]

@@ -5,10 +5,24 @@
 """
 
 from uavbench.problems.terrain.cost import PaperCostParams, SpsoCostParams, paper_terms, spso_terms
-from uavbench.problems.terrain.dem import dem_directory, embedded_dem, load_dem, resolve_dem
+from uavbench.problems.terrain.dem import (
+    dem_directory,
+    embedded_dem,
+    load_dem,
+    register_generated,
+    resolve_dem,
+)
 from uavbench.problems.terrain.encoding import Cartesian, Spherical
+from uavbench.problems.terrain.generator import generated_dem
 from uavbench.problems.terrain.problem import TerrainProblem, make_problem
-from uavbench.problems.terrain.scenario import Scenario, load_scenario
+from uavbench.problems.terrain.scenario import Scenario, load_scenario, register_instances
+from uavbench.problems.terrain.suite import instance_fields, is_instance
+
+# the layers import downward only (dem, cost, kernel; encoding, scenario; problem; generator,
+# suite): the upper ones fill the lower ones' registries here, so that ``resolve_dem`` builds
+# ``generated:...`` DEMs and ``load_scenario`` / ``make_problem(suite=...)`` know the instances
+register_generated(generated_dem)
+register_instances(is_instance, instance_fields)
 
 __all__ = [
     "Cartesian", "PaperCostParams", "Scenario", "Spherical", "SpsoCostParams", "TerrainProblem",

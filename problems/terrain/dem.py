@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import logging
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ EMBEDDED = "jacksboro"              # matplotlib's sample DEM (344 x 403, int16 
 NODATA_BELOW = -1.0e30              # values at or below this are nodata (GDAL float32: -3.4e38)
 SUFFIXES = (".npy", ".npz", ".tif", ".tiff")
 NPZ_KEYS = ("H", "elevation")       # keys tried in order in an .npz; else its only array
+GENERATED_PREFIX = "generated:"     # dem: generated:<version>:<kind>:<seed> (terrain.generator)
 
 # ---- loading ----------------------------------------------------------------------------------
 
@@ -157,7 +159,7 @@ def dem_file(name_or_path: str | os.PathLike,
         from matplotlib import cbook
 
         return Path(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False))
-    if str(name_or_path).startswith("generated:"):
+    if str(name_or_path).startswith(GENERATED_PREFIX):
         return None
     return locate_dem(name_or_path, data_dir)
 
@@ -189,13 +191,29 @@ def resolve_dem(name_or_path: str | os.PathLike,
     """
     if str(name_or_path).lower() == EMBEDDED:
         return embedded_dem()
-    if str(name_or_path).startswith("generated:"):  # a procedural heightmap (terrain.generator)
-        from uavbench.problems.terrain.generator import generated_dem
-
-        return generated_dem(str(name_or_path))
+    if str(name_or_path).startswith(GENERATED_PREFIX):  # a procedural heightmap
+        return _build_generated(str(name_or_path))
     path = locate_dem(name_or_path, data_dir)
     stat = path.stat()
     return _cached_load(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+# the builder of ``generated:<version>:<kind>:<seed>`` DEMs: the generator's, which sits a layer
+# above this module (terrain.generator); the package (``terrain/__init__``) registers it
+_generator: list[Callable[[str], np.ndarray]] = []
+
+
+def register_generated(build: Callable[[str], np.ndarray]) -> None:
+    """``build(name)`` makes the read-only heightmap of a ``generated:...`` dem field."""
+    _generator[:] = [build]
+
+
+def _build_generated(name: str) -> np.ndarray:
+    """The heightmap of a ``generated:...`` dem field, by the registered generator."""
+    if not _generator:
+        raise ValueError(f"dem {name!r}: no generator registered for {GENERATED_PREFIX} DEMs "
+                         f"(importing uavbench.problems.terrain registers it)")
+    return _generator[0](name)
 
 # ---- the ground under a point ---------------------------------------------------------------
 

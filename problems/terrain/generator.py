@@ -30,8 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavbench.problems.terrain.dem import GENERATED_PREFIX  # dem: generated:<version>:<kind>:<seed>
+
 GENERATOR_VERSION = 1
-GENERATED_PREFIX = "generated:"        # dem: generated:<version>:<kind>:<seed>
 
 
 # ---- procedural terrain ---------------------------------------------------------------------
@@ -61,6 +62,23 @@ class Fractal:
     def shape(self) -> tuple[int, int]:
         n = 2 ** self.exponent + 1
         return (n, n)
+
+
+# the suite's terrain kinds (``terrain.suite`` re-exports them). Procedural kinds: name ->
+# heightmap recipe (257 x 257 cells)
+FRACTALS: dict[str, Fractal] = {
+    "smooth": Fractal(roughness=0.45, relief=400.0),
+    "rough": Fractal(roughness=0.70, relief=400.0),
+}
+# real DEMs: kind -> (dem field, shape (rows, cols)); the shapes let layouts be drawn without
+# the files (a test checks them against the files where they are present)
+REAL_DEMS: dict[str, tuple[str, tuple[int, int]]] = {
+    "jacksboro": ("jacksboro", (344, 403)),
+    "christmas1": ("ChrismasTerrain.tif", (879, 1045)),
+    "christmas2": ("ChrismasTerrain2.tif", (1001, 923)),
+}
+TERRAINS = (*FRACTALS, *REAL_DEMS)
+TERRAIN_CODES = {kind: code for code, kind in enumerate(TERRAINS)}  # stream words: fixed order
 
 
 def _uniform(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
@@ -114,8 +132,6 @@ def parse_generated(name: str) -> tuple[str, int]:
     if parts[1] != str(GENERATOR_VERSION):
         raise ValueError(f"dem {name!r}: generator version {parts[1]!r} is not this suite's "
                          f"version {GENERATOR_VERSION}")
-    from uavbench.problems.terrain.suite import FRACTALS
-
     if parts[2] not in FRACTALS:
         raise ValueError(f"dem {name!r}: unknown procedural kind {parts[2]!r}; known: "
                          f"{sorted(FRACTALS)}")
@@ -130,8 +146,6 @@ def stream(*words: int) -> np.random.Generator:
 @functools.lru_cache(maxsize=16)
 def generated_dem(name: str) -> np.ndarray:
     """The read-only heightmap a ``generated:<version>:<kind>:<seed>`` dem field stands for."""
-    from uavbench.problems.terrain.suite import FRACTALS, TERRAIN_CODES
-
     kind, seed = parse_generated(name)
     H = fractal_heightmap(FRACTALS[kind], stream(0, TERRAIN_CODES[kind], seed))
     H.setflags(write=False)

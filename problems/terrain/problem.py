@@ -17,7 +17,7 @@ from uavbench.problems.base import as_swarm
 from uavbench.problems.terrain.cost import COSTS
 from uavbench.problems.terrain.dem import ground, resolve_dem
 from uavbench.problems.terrain.encoding import ENCODINGS, make_encoding
-from uavbench.problems.terrain.scenario import Scenario, unresolved_to_none
+from uavbench.problems.terrain.scenario import Scenario, suite_fields, unresolved_to_none
 
 BACKENDS = ("numba", "numpy")
 
@@ -195,9 +195,7 @@ def make_problem(*, kind: str = "terrain", name: str | None = None, dem: str | N
     where = f"problem {name!r}" if name is not None else "problem"
     check_known_fields(where, unknown, FIELDS)
     if suite is not None:  # a generated instance (terrain.suite) fixes the scenario and K
-        from uavbench.problems.terrain.suite import instance_fields
-
-        fixed = instance_fields(suite)
+        fixed = suite_fields(suite)
         given = [k for k, v in (("dem", dem), ("start", start), ("end", end),
                                 ("threats", threats), ("waypoints", waypoints))
                  if v is not None and not (k == "dem" and v == fixed["dem"])]

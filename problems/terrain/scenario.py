@@ -10,7 +10,7 @@ reconstruction.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -151,11 +151,36 @@ def unresolved_to_none(value: Any) -> Any:
 def load_scenario(name_or_path: str | os.PathLike) -> Scenario:
     """The Scenario of a built-in name, a generated suite instance (``uavbench suite list``)
     or a user's yaml file (validated; see Scenario)."""
-    from uavbench.problems.terrain.suite import get_instance, is_instance
-
-    if is_instance(str(name_or_path)):
-        instance = get_instance(str(name_or_path))
-        return Scenario.from_fields({"name": instance.name, **instance.fields()},
-                                    source=f"suite instance {instance.name!r}")
+    name = str(name_or_path)
+    if is_suite_instance(name):
+        return Scenario.from_fields({"name": name, **suite_fields(name)},
+                                    source=f"suite instance {name!r}")
     path = scenario_file(name_or_path)
     return Scenario.from_fields(read_config(path), source=str(path))
+
+
+# ---- the suite's instances ---------------------------------------------------------------------
+
+# the instance suite (terrain.suite) sits two layers above this module: the package
+# (``terrain/__init__``) registers its lookups here, (is an instance, the instance's fields)
+_suite: list[tuple[Callable[[str], bool], Callable[[str], dict[str, Any]]]] = []
+
+
+def register_instances(is_instance: Callable[[str], bool],
+                       fields: Callable[[str], dict[str, Any]]) -> None:
+    """``is_instance(name)``: whether a name is a suite instance; ``fields(name)``: its scenario
+    fields (dem, start, end, threats, z_bounds, waypoints), a ValueError for an unknown name."""
+    _suite[:] = [(is_instance, fields)]
+
+
+def is_suite_instance(name: str) -> bool:
+    """Whether ``name`` is a suite instance (``uavbench suite list``)."""
+    return bool(_suite) and _suite[0][0](name)
+
+
+def suite_fields(name: str) -> dict[str, Any]:
+    """The scenario fields of the named suite instance (for ``make_problem(suite=name)``)."""
+    if not _suite:
+        raise ValueError(f"unknown suite instance {name!r}: no suite registered (importing "
+                         f"uavbench.problems.terrain registers it)")
+    return _suite[0][1](name)

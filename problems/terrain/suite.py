@@ -32,11 +32,15 @@ from typing import Any
 
 import numpy as np
 
+from uavbench.problems.terrain.dem import embedded_dem
 from uavbench.problems.terrain.download import SOURCES
-from uavbench.problems.terrain.generator import (
+from uavbench.problems.terrain.generator import (  # the tables re-exported: the suite's kinds
+    FRACTALS,
     GENERATOR_VERSION,
+    REAL_DEMS,
+    TERRAIN_CODES,
+    TERRAINS,
     Density,
-    Fractal,
     LayoutRules,
     array_sha256,
     draw_layout,
@@ -45,21 +49,8 @@ from uavbench.problems.terrain.generator import (
     spread,
     stream,
 )
+from uavbench.problems.terrain.problem import TerrainProblem, make_problem
 
-# procedural kinds: name -> heightmap recipe (257 x 257 cells)
-FRACTALS: dict[str, Fractal] = {
-    "smooth": Fractal(roughness=0.45, relief=400.0),
-    "rough": Fractal(roughness=0.70, relief=400.0),
-}
-# real DEMs: kind -> (dem field, shape (rows, cols)); the shapes let layouts be drawn without
-# the files (a test checks them against the files where they are present)
-REAL_DEMS: dict[str, tuple[str, tuple[int, int]]] = {
-    "jacksboro": ("jacksboro", (344, 403)),
-    "christmas1": ("ChrismasTerrain.tif", (879, 1045)),
-    "christmas2": ("ChrismasTerrain2.tif", (1001, 923)),
-}
-TERRAINS = (*FRACTALS, *REAL_DEMS)
-TERRAIN_CODES = {kind: code for code, kind in enumerate(TERRAINS)}  # stream words: fixed order
 DENSITIES: dict[str, Density] = {
     "sparse": Density(count=(3, 5), radius=(0.06, 0.09)),
     "dense": Density(count=(8, 12), radius=(0.045, 0.07)),
@@ -100,10 +91,8 @@ class Instance:
                 "threats": self.threats.tolist(), "z_bounds": list(Z_BOUNDS),
                 "waypoints": self.waypoints}
 
-    def problem(self, data_dir: str | os.PathLike | None = None, **fields: Any):
+    def problem(self, data_dir: str | os.PathLike | None = None, **fields: Any) -> TerrainProblem:
         """The TerrainProblem (``fields`` replace config fields, e.g. cost="paper")."""
-        from uavbench.problems.terrain.problem import make_problem
-
         return make_problem(**{**self.config(), "data_dir": data_dir, **fields})
 
     def proof_vector(self) -> np.ndarray:
@@ -132,8 +121,6 @@ def terrain_digest(terrain: str, seed: int) -> str:
 
 @functools.lru_cache(maxsize=1)
 def _embedded_digest() -> str:
-    from uavbench.problems.terrain.dem import embedded_dem
-
     return array_sha256(embedded_dem())
 
 
