@@ -23,8 +23,7 @@ import math
 import weakref
 
 import numpy as np
-from numba import carray, njit, types
-from numba.extending import intrinsic, overload
+from numba import njit
 
 from uavbench.problems.terrain.cost import PaperCostParams, SpsoCostParams
 
@@ -491,59 +490,6 @@ def rows_finite(X: np.ndarray, start: int, stop: int) -> bool:
     return True
 
 
-# ---- views that count no references: a priced block costs no atomic increments --------------
-
-
-@intrinsic
-def _data(typingctx, a):
-    """The pointer to array a's first element."""
-    if not isinstance(a, types.Array):
-        return None
-
-    def codegen(context, builder, signature, args):
-        return context.make_array(signature.args[0])(context, builder, args[0]).data
-
-    return types.CPointer(a.dtype)(a), codegen
-
-
-def unowned(a: np.ndarray) -> np.ndarray:
-    """a as a view that holds no reference to its memory (numba's ``carray`` of its data),
-    in compiled code; a itself for an array numba cannot prove C-contiguous.
-
-    numba counts the references to an array's memory with atomic increments: every slice,
-    every binding of an inlined function's argument, every unpacked tuple. They cost a
-    ``price_rows`` call about 280 ns whatever the block's size (s1, near-feasible paths,
-    the 2-core VM: rows priced one at a time 690 ns a row against 416 in blocks of 32;
-    through these views 433 against 408). The views made here, and every slice of them,
-    count none. They must not outlive the memory they show: take them only of a compiled
-    function's own arguments (its caller holds those until it returns), never return them."""
-    return a
-
-
-@overload(unowned, inline="always")
-def _unowned(a):
-    if isinstance(a, types.Array) and a.layout == "C":
-        return lambda a: carray(_data(a), a.shape)
-    return lambda a: a
-
-
-@njit(cache=True, inline="always")
-def unowned_work(work: tuple) -> tuple:
-    """``scratch``'s work arrays as ``unowned`` views (the same rules)."""
-    a, dx, dy, da, nxy, k_in, k_out, on_map = work
-    return (unowned(a), unowned(dx), unowned(dy), unowned(da), unowned(nxy), unowned(k_in),
-            unowned(k_out), unowned(on_map))
-
-
-@njit(cache=True, inline="always")
-def unowned_kernel(kernel: tuple) -> tuple:
-    """``row_kernel``'s tuple with its arrays as ``unowned`` views (the same rules)."""
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    return (spherical, unowned(start), unowned(end), ncols, nrows, zlo, zhi, azimuth_from_y,
-            variant, unowned(H), unowned(threats), zmin, zmax, unowned(cp))
-
-
 @njit(cache=True)
 def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndarray,
                end: np.ndarray, ncols: float, nrows: float, zlo: float, zhi: float,
@@ -573,13 +519,8 @@ def price_blocks(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray,
                  start: np.ndarray, end: np.ndarray, ncols: float, nrows: float, zlo: float,
                  zhi: float, azimuth_from_y: bool, variant: int, H: np.ndarray,
                  threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> None:
-    """``cost_swarm``'s blocks, ``price_rows`` on ``unowned`` views of the arguments (the
-    caller holds them): costs[n] for every row of X, with the scratch x, y, z, out, work of
-    ``block_scratch``."""
-    X, costs, x, y, z, out = unowned(X), unowned(costs), unowned(x), unowned(y), unowned(z), \
-        unowned(out)
-    work, start, end, H, threats, cp = unowned_work(work), unowned(start), unowned(end), \
-        unowned(H), unowned(threats), unowned(cp)
+    """``cost_swarm``'s blocks, ``price_rows`` on each block of rows: costs[n] for every row
+    of X, with the scratch x, y, z, out, work of ``block_scratch``."""
     for b in range(0, X.shape[0], BLOCK):
         m = min(BLOCK, X.shape[0] - b)
         price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work, spherical,
