@@ -3,6 +3,8 @@
 - every import of the suite's own code goes through ``uavbench.``;
 - the generic protocol (``experiments/*.py``) imports neither the façade game nor flight;
   the analysis side (``paper_figures``) imports no runner, only the store's schema and files;
+- no experiment imports ``paper_figures`` (experiments -> results -> paper_figures) and no
+  algorithm imports ``problems``;
 - validation helpers are defined once, in ``checks.py``;
 - ``problems/`` has no import cycle, imports inside functions counted, and the terrain room
   imports downward only: DEMs and the cost; encoding and scenario; the problem; generator
@@ -258,3 +260,22 @@ def test_the_terrain_room_imports_downward_only():
     upward = [(name, target) for name in sorted(files) for target in sorted(graph[name])
               if target == terrain or layer.get(target, -1) > layer[name]]
     assert upward == []
+
+
+# ---- data flows experiments -> results -> paper_figures; an optimizer never sees a problem ---
+
+
+def _leaks(room: str, forbidden: str) -> list[tuple[str, str]]:
+    """(file, import) for every import of ``forbidden`` in a file under ``room``, anywhere."""
+    return [(str(p.relative_to(ROOT)), name) for p in sorted((ROOT / room).rglob("*.py"))
+            if not SKIP & set(p.relative_to(ROOT).parts)
+            for name in _imports(p) if name == forbidden or name.startswith(forbidden + ".")]
+
+
+def test_the_experiments_import_no_paper_figures():
+    assert _leaks("experiments", "uavbench.paper_figures") == []
+
+
+@pytest.mark.xfail(reason="algorithms still import problems", strict=False)
+def test_the_algorithms_import_no_problems():
+    assert _leaks("algorithms", "uavbench.problems") == []

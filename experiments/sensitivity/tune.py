@@ -11,9 +11,11 @@ a count from ``tune.heldout_start``, or a list; never seen by the tuner; variant
 ``heldout-tuned`` and ``heldout-default``).
 
 Written to ``results/<experiment>/``: ``tuned_params.yaml`` (the tuned fields per optimizer
-and scenario, with the tuning mean and the seconds each step took), ``trials.csv`` and
-``tuning.csv`` (default vs tuned on the held-out seeds: mean, std, rank-sum p; the same
-table as the report's "Tuning" section), beside ``runs.parquet``.
+and scenario, with the tuning mean and the seconds each step took) and ``trials.csv``, beside
+``runs.parquet`` (the held-out runs among them). The default vs tuned table on the held-out
+seeds (mean, std, rank-sum p) is the analysis side's: ``uavbench report results/<experiment>``
+draws it (the "Tuning" section, and its ``tuning.csv``) from those files; data flows
+experiments -> results -> paper_figures, never back.
 
 Why Optuna directly and not the Hydra Optuna sweeper: the sweeper runs with hydra-core
 1.3.8 but pins optuna < 3 (2.10), one sweeper multirun is one study with one fixed search
@@ -159,8 +161,6 @@ def _main(cfg: DictConfig) -> None:
 
 def tune(cfg: DictConfig, overrides: list[str]) -> dict:
     """Every cell of the grid tuned and evaluated; returns the tuned-params mapping."""
-    from uavbench.paper_figures.global_sensitivity import tuning_table
-
     if cfg.get("tune") is None:
         raise ValueError("tune: the config has no tune section (use experiment=tune)")
     sweep = effective_sweep(cfg)
@@ -184,10 +184,8 @@ def tune(cfg: DictConfig, overrides: list[str]) -> dict:
     runs, _ = store.collect(experiment_dir)
     (experiment_dir / "tuned_params.yaml").write_text(yaml.safe_dump(tuned, sort_keys=False))
     pd.DataFrame(trials).to_csv(experiment_dir / "trials.csv", index=False)
-    table = tuning_table(runs)
-    table.to_csv(experiment_dir / "tuning.csv", index=False)
-    print(table.to_string(index=False), flush=True)
     print(f"tuned params in {experiment_dir / 'tuned_params.yaml'}; {len(runs)} runs in "
+          f"{experiment_dir}; default vs tuned on the held-out seeds: uavbench report "
           f"{experiment_dir}", flush=True)
     return tuned
 
