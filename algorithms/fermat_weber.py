@@ -41,11 +41,9 @@ def weighted_rows(w: np.ndarray, P: np.ndarray) -> np.ndarray:
     w_0 P_0 + w_1 P_1 + ..., each product rounded before its sum. The same numbers on every
     machine: numpy's ``w @ P`` hands the sum to BLAS, whose kernels add in an order of their
     own for each CPU (OpenBLAS's Haswell and SkylakeX dgemv differ in the last bits, and so
-    did FWL-PSO's runs on an AMD and an Intel machine)."""
-    total = w[0] * P[0]
-    for i in range(1, P.shape[0]):
-        total = total + w[i] * P[i]
-    return total
+    did FWL-PSO's runs on an AMD and an Intel machine). ``np.add.accumulate`` along the rows
+    is that running sum by definition (each partial sum is the last plus the next row)."""
+    return np.add.accumulate(w[:, None] * P, axis=0)[-1]
 
 
 def euclidean_norm(v: np.ndarray) -> float:

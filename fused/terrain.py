@@ -3,9 +3,13 @@
 The synchronous update (eqs. 15-19 as matrix equations: PSO) and the asynchronous global
 best of the SPSO code (SPSO_MAIN.m: particle i moves with the best left by particles
 0..i-1, is priced at once, then updates its personal best and the global best, both strict
-"<"). Each particle is priced exactly once through the terrain problem's compiled one-row
-cost (``problems.terrain.kernel.price_rows``), so the asynchronous update discards no row,
-where the generic loop prices a tail of the swarm speculatively.
+"<"). Each particle is priced exactly once through the terrain problem's compiled cost
+(``problems.terrain.kernel.price_blocks``, what ``evaluate`` runs), so the asynchronous
+update discards no row, where the generic loop prices a tail of the swarm speculatively.
+
+The loops compile in each process (``cache=False``): the cost they call is compiled and
+cached in its own file, so a loop never keeps machine code of a cost the source no longer
+has (numba's cache is keyed on the defining file alone).
 
 The numbers are the generic loop's (``algorithms/pso.py``): R1 then R2 drawn as
 ``pso.draw_pair`` draws them (numba's ``Generator.random``, numpy's stream; the self-check
@@ -21,7 +25,7 @@ from numba import njit
 
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
-from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_rows
+from uavbench.problems.terrain.kernel import block_scratch, price_blocks
 
 
 @njit(cache=False)
@@ -69,11 +73,8 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
                            mirror, i) and finite
         if not finite:  # the problem refuses a non-finite candidate before pricing any
             return t, False, w, costs[:t], bests[:t]
-        for b in range(0, n, BLOCK):
-            m = min(BLOCK, n - b)
-            price_rows(X[b:b + m], costs[t, b:b + m], x[:m], y[:m], z[:m], out[:m], work,
-                       spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant,
-                       H, threats, zmin, zmax, cp)
+        price_blocks(X, costs[t], x, y, z, out, work, spherical, start, end, ncols, nrows,
+                     zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
         # personal bests, eq. (19), strict "<"
         for i in range(n):
             if costs[t, i] < Jp[i]:
@@ -105,9 +106,9 @@ def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower,
             if not _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
                          mirror, i):
                 return t, False, best_f, w, costs[:t], bests[:t]
-            price_rows(X[i:i + 1], costs[t, i:i + 1], x[:1], y[:1], z[:1], out[:1], work,
-                       spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant,
-                       H, threats, zmin, zmax, cp)
+            price_blocks(X[i:i + 1], costs[t, i:i + 1], x, y, z, out, work, spherical, start,
+                         end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin,
+                         zmax, cp)
             f = costs[t, i]
             # personal best, eq. (19); then the global best, both strict "<"
             if f < Jp[i]:
