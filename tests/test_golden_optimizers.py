@@ -2,8 +2,9 @@
 
 Per registry key, a few iterations on a small benchmark function (sphere, D = 10) and on
 the embedded scenario e1 (the algorithm's own encoding): the best cost ``best_f`` (exact, as
-``repr``), the sha256 of ``best_x`` (float64 bytes), the evaluations and the discarded rows.
-A refactor or a speed-up must move none of them.
+``repr``), ``best_x`` and the sha256 of its float64 bytes, the evaluations and the discarded
+rows. A refactor or a speed-up must move none of them. With ``UAVBENCH_KERNELS=off`` (every
+cost in numpy) the terrain cases are checked to 1e-12 relative instead of bit for bit.
 
 When a change is meant to move a number (a fixed bug, a new default), regenerate the file
 and say why in the commit::
@@ -26,6 +27,7 @@ from uavbench.algorithms import ALGORITHMS, build_params
 from uavbench.experiments.runner import Budget, run
 from uavbench.experiments.seeding import run_rng
 from uavbench.fused import FUSED
+from uavbench.numerics import kernels_enabled
 from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
 
@@ -65,7 +67,8 @@ def fingerprint(key: str, where: str, fused: bool = False) -> dict:
                  run_rng(0, name, problem.name), max_redraws=1000, fused=fused)
     x = np.ascontiguousarray(result.best_x, dtype="<f8")
     return {"best_f": repr(result.best_f), "best_x_sha256": hashlib.sha256(x.tobytes()).hexdigest(),
-            "evaluations": result.evaluations, "discarded": result.evaluations_discarded}
+            "best_x": x.tolist(), "evaluations": result.evaluations,
+            "discarded": result.evaluations_discarded}
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +83,17 @@ def golden() -> dict:
 @pytest.mark.parametrize(("key", "where"), CASES)
 def test_numbers_match_the_golden_file(golden, key, where):
     assert f"{key}/{where}" in golden, f"no golden value for {key}/{where}: regenerate the file"
-    assert fingerprint(key, where) == golden[f"{key}/{where}"]
+    found, pinned = fingerprint(key, where), golden[f"{key}/{where}"]
+    if kernels_enabled() or where == "sphere":
+        assert found == pinned
+        return
+    # UAVBENCH_KERNELS=off prices the terrain in numpy: its sums and numpy's own arctan2 round
+    # otherwise than the compiled cost's (1e-16 relative), so the same run ends within a few
+    # ulps of the pinned numbers (a tie between two near-equal paths may pick the other)
+    assert (found["evaluations"], found["discarded"]) == \
+        (pinned["evaluations"], pinned["discarded"])
+    assert float(found["best_f"]) == pytest.approx(float(pinned["best_f"]), rel=1e-12)
+    np.testing.assert_allclose(found["best_x"], pinned["best_x"], rtol=1e-12, atol=1e-9)
 
 
 FUSED_CASES = [(key, "e1") for key in [*sorted(ALGORITHMS), *VARIANTS]

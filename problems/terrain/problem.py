@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from uavbench.checks import check_known_fields
+from uavbench.numerics import kernels_enabled
 from uavbench.problems.base import as_swarm
 from uavbench.problems.terrain.cost import COSTS
 from uavbench.problems.terrain.dem import ground, resolve_dem
@@ -56,7 +57,8 @@ class TerrainProblem:
         self.scenario = scenario
         self.dem = dem
         self.cost = cost
-        self.backend = backend
+        # UAVBENCH_KERNELS=off: the numpy reference, whatever the config asks
+        self.backend = backend if kernels_enabled() else "numpy"
         self.waypoints = int(waypoints)
         self.term_names = term_names
         if azimuth not in AZIMUTHS:
@@ -66,7 +68,7 @@ class TerrainProblem:
                                       scenario.z_bounds, self.waypoints,
                                       azimuth_from_y=azimuth == "reference")
         self._reference = reference
-        if backend == "numba":  # imported here: numba loads only when the kernel is used
+        if self.backend == "numba":  # imported here: numba loads only when the kernel is used
             from uavbench.problems.terrain.kernel import cost_swarm, fused_terms
 
             self._fused, self._cost_swarm = fused_terms, cost_swarm
@@ -111,11 +113,10 @@ class TerrainProblem:
         return {"cost": t["cost"], **{name: t[name] for name in self.term_names}}
 
     def row_kernel(self) -> tuple[str, tuple] | None:
-        """("terrain", the arguments of ``kernel.price_rows``) for a compiled optimizer loop.
+        """("terrain", the arguments of ``kernel.price_blocks`` after its scratch arrays).
 
-        None with ``backend="numpy"``. An optimizer's ``sweep`` prices its rows inside its
-        own compiled loop with it (``kernel.price_rows``, ``decode_rows``, ``price_until``),
-        through the runner, which counts every row (``experiments.runner.iterate``).
+        None with ``backend="numpy"``. A fused loop (``uavbench.fused.terrain``) prices its
+        rows with them inside its own compiled loop; the runner counts every row.
         """
         if self.backend != "numba":
             return None
