@@ -73,7 +73,7 @@ def test_every_experiment_composes_and_plans(experiment):
     assert {s["variant"] for s in specs} == variants   # the experiment's own, nothing merged in
     # every cell of the grid once per seed the experiment names: no cell or seed lost or doubled
     seeds = expand_seeds(sweep["seeds"])
-    grid = {(s["algorithm"], s["problem"], s["variant"], s["seed"]) for s in specs}
+    grid = {(s["algorithm"], s["problem"]["name"], s["variant"], s["seed"]) for s in specs}
     assert len(grid) == len(specs)
     assert {s["seed"] for s in specs} == set(seeds)
     cells = len(sweep["algorithms"]) * len(sweep["problems"]) * len(variants)
