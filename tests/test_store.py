@@ -152,7 +152,7 @@ def test_a_cells_runs_share_one_problem_and_keep_their_numbers(tmp_path, algorit
         alone = build_problem(spec["problem"], spec["encoding"])
         result = run(optimizer, optimizer.Params(**spec["params"]), alone,
                      Budget(**spec["budget"]), run_rng(spec["seed"], algorithm, alone.name),
-                     spec["max_redraws"], row_kernels=True)
+                     spec["max_redraws"])
         assert (row["seed"], row["best_f"], row["evaluations"]) == \
             (spec["seed"], result.best_f, result.evaluations)
 
