@@ -7,9 +7,12 @@ best of the SPSO code (SPSO_MAIN.m: particle i moves with the best left by parti
 (``problems.terrain.kernel.price_blocks``, what ``evaluate`` runs), so the asynchronous
 update discards no row, where the generic loop prices a tail of the swarm speculatively.
 
-The loops compile in each process (``cache=False``): the cost they call is compiled and
-cached in its own file, so a loop never keeps machine code of a cost the source no longer
-has (numba's cache is keyed on the defining file alone).
+numba keys its on-disk cache on the defining file alone, and these loops link the cost of
+``problems/terrain/kernel.py`` into their machine code. So the cache is used only while this
+file is known to have been compiled against the cost's present source: ``cache_is_fresh``
+keeps the sha256 of both sources beside numba's cache and, when it changes, marks this file
+modified (its mtime: numba's documented trigger for recompiling a file's functions). Where
+the package cannot be written, the loops compile in each process instead.
 
 The numbers are the generic loop's (``algorithms/pso.py``): R1 then R2 drawn as
 ``pso.draw_pair`` draws them (numba's ``Generator.random``, numpy's stream; the self-check
@@ -20,22 +23,60 @@ signed zeros and NaN included), and each row's cost is the one ``evaluate`` give
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
+from uavbench.problems.terrain import kernel as cost_kernel
 from uavbench.problems.terrain.kernel import block_scratch, price_blocks
 
+HERE = Path(__file__).resolve()
 
-@njit(cache=False)
+
+def sources_digest() -> str:
+    """sha256 of this file's source and of the cost kernel's it links."""
+    total = hashlib.sha256()
+    for path in (HERE, Path(cost_kernel.__file__).resolve()):
+        total.update(hashlib.sha256(path.read_bytes()).digest())
+    return total.hexdigest()
+
+
+def cache_is_fresh(stamp: Path | None = None) -> bool:
+    """Whether the loops may use numba's cache: True once this file's cache is known to
+    be compiled against the present sources. A new digest is recorded in ``stamp`` (beside
+    numba's in-tree cache) after this file's mtime is moved on, so that numba recompiles
+    it; False where either cannot be written (the loops then compile in each process)."""
+    stamp = stamp or HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256"
+    digest = sources_digest()
+    try:
+        if stamp.is_file() and stamp.read_text().strip() == digest:
+            return True
+        stamp.parent.mkdir(exist_ok=True)
+        os.utime(HERE)  # a modified source: numba drops this file's cached functions
+        tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
+        tmp.write_text(digest + "\n")
+        tmp.replace(stamp)
+        return True
+    except OSError:
+        return False
+
+
+CACHE = cache_is_fresh()
+
+
+@njit(cache=CACHE)
 def _clip(x, lo, hi):
     """np.minimum(np.maximum(x, lo), hi) for one float: NaN propagates, a tie keeps the bound."""
     y = x if (x != x) | (lo < x) else lo
     return y if (y != y) | (y < hi) else hi
 
 
-@njit(cache=False)
+@njit(cache=CACHE)
 def _move(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i):
     """Particle i's move in place, eqs. (15)-(18); False if a coordinate is not finite."""
     finite = True
@@ -55,7 +96,7 @@ def _move(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i)
     return finite
 
 
-@njit(cache=False)
+@njit(cache=CACHE)
 def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, mirror, rng,
               iterations, kernel):
     """``iterations`` synchronous iterations in place: (done, finite, w, costs, bests)."""
@@ -89,7 +130,7 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
     return iterations, True, w, costs, bests
 
 
-@njit(cache=False)
+@njit(cache=CACHE)
 def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower, upper,
                mirror, rng, iterations, kernel):
     """``iterations`` asynchronous iterations in place: (done, finite, best_f, w, costs,

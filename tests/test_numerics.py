@@ -93,3 +93,25 @@ def test_iterations_left_stops_at_the_iteration_that_reaches_the_evaluations():
     assert iterations_left(None, 25, 10) == 3
     assert iterations_left(2, 25, 10) == 2
     assert iterations_left(None, None, 10) == 0
+
+
+def test_the_fused_cache_is_dropped_when_the_cost_it_links_changes(tmp_path):
+    from uavbench.fused import terrain
+
+    stamp = tmp_path / "stamp"
+    stamp.write_text("the digest of another cost kernel\n")
+    before = terrain.HERE.stat().st_mtime_ns
+    assert terrain.cache_is_fresh(stamp)
+    assert stamp.read_text().strip() == terrain.sources_digest()
+    assert terrain.HERE.stat().st_mtime_ns >= before  # numba's trigger: a modified source
+    touched = terrain.HERE.stat().st_mtime_ns
+    assert terrain.cache_is_fresh(stamp)  # the same sources: nothing touched
+    assert terrain.HERE.stat().st_mtime_ns == touched
+
+
+def test_an_unwritable_stamp_compiles_without_the_cache(tmp_path):
+    from uavbench.fused import terrain
+
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert not terrain.cache_is_fresh(blocked / "stamp")  # its folder is a file
