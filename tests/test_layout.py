@@ -276,6 +276,5 @@ def test_the_experiments_import_no_paper_figures():
     assert _leaks("experiments", "uavbench.paper_figures") == []
 
 
-@pytest.mark.xfail(reason="algorithms still import problems", strict=False)
 def test_the_algorithms_import_no_problems():
     assert _leaks("algorithms", "uavbench.problems") == []

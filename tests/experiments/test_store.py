@@ -14,7 +14,7 @@ import pytest
 
 from uavbench.experiments import store
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GRID = ["sweep.algorithms=[pso,fwlpso]", "sweep.problems=[sphere,rastrigin]"]
 
 

@@ -18,7 +18,7 @@ from uavbench.problems.terrain.cli import main
 from uavbench.problems.terrain.problem import make_problem
 from uavbench.problems.terrain.scenario import KNOWN, Scenario, load_scenario, read_config
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SPEC = {  # the scenario table of docs/fidelity.md §P13
     1: ("ChrismasTerrain.tif", (200, 100, 150), (800, 800, 150),
         [(400, 500, 80), (600, 200, 70), (500, 350, 80), (350, 200, 70), (700, 550, 70),

@@ -9,7 +9,7 @@ cost in numpy) the terrain cases are checked to 1e-12 relative instead of bit fo
 When a change is meant to move a number (a fixed bug, a new default), regenerate the file
 and say why in the commit::
 
-    UAVBENCH_UPDATE_GOLDEN=1 python -m pytest tests/test_golden_optimizers.py
+    UAVBENCH_UPDATE_GOLDEN=1 python -m pytest tests/algorithms/test_golden_optimizers.py
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from uavbench.numerics import kernels_enabled
 from uavbench.paths import configs_dir
 from uavbench.problems import Sphere, build_problem
 
-GOLDEN = Path(__file__).parent / "golden" / "optimizers.json"
+GOLDEN = Path(__file__).resolve().parents[1] / "golden" / "optimizers.json"
 UPDATE = os.environ.get("UAVBENCH_UPDATE_GOLDEN") == "1"
 # non-default readings whose code paths differ from the defaults (name -> (key, fields))
 VARIANTS = {

@@ -14,7 +14,7 @@ from uavbench.testing import RULES, ContractError, check_algorithm
 
 KEYS = sorted(ALGORITHMS)
 DETERMINISM_RULES = ("same seed same history", "different seeds differ",
-                     "no global random state")  # tests/test_determinism.py
+                     "no global random state")  # tests/algorithms/test_determinism.py
 CONTRACT_RULES = [r for r in RULES if r not in DETERMINISM_RULES and r != "interface"]
 
 # evaluations per run at N = 500, T = 150 (docs/fidelity.md §P10)

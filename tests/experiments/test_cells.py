@@ -17,7 +17,7 @@ from uavbench.experiments.sweep import plan, planner_tasks
 from uavbench.paths import configs_dir
 
 CONFIGS = configs_dir()
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GROUPS = ["experiment=table2_embedded", "algorithm=fwlpso", "problem=e2"]
 CELLS = [
     [*GROUPS, "variant='spherical'", "algorithm.encoding=spherical", "seed=3"],

@@ -280,7 +280,7 @@ def test_cli_on_csv_with_other_column_names(tmp_path: Path):
                            "--value", "score", "--group", "solver", "--block", "instance",
                            "--reference", "mine", "--out", str(out)],
                           capture_output=True, text=True, timeout=60,
-                          cwd=Path(__file__).resolve().parents[1])
+                          cwd=Path(__file__).resolve().parents[2])
     assert done.returncode == 0, done.stderr
     assert "| s2 | mine | old |" in done.stdout
     pairwise = pd.read_csv(out / "pairwise.csv")

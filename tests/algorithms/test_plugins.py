@@ -20,7 +20,7 @@ import pytest
 from uavbench.algorithms import build_params, get_algorithm, plugins
 from uavbench.testing import ContractError, check_algorithm
 
-PACKAGE = Path(__file__).parent / "plugin_pkg"
+PACKAGE = Path(__file__).resolve().parents[1] / "plugin_pkg"
 IMPORT_PATH = "toy_plugin.opt:ALGORITHM"
 DIST, VERSION = "uavbench-toy-plugin", "0.1.0"
 

@@ -20,7 +20,7 @@ from uavbench.experiments.facade.run import run_facade
 from uavbench.paper_figures import facade as figures
 from uavbench.problems.facade import FacadeScene, initial_paths
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 FWLPSO = ALGORITHMS["fwlpso"]
 TINY = {"population_size": 20, "elite_count": 2}
 # the certificate's pass mark: no unilateral deviation better by more than 10 % of J_m.

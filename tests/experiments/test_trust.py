@@ -31,7 +31,7 @@ from uavbench.paths import configs_dir
 from uavbench.problems import Sphere
 from uavbench.problems.terrain.dem import resolve_dem
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TINY = ["algorithm=pso", "problem=sphere", "algorithm.params.population_size=10",
         "budget.iterations=3"]
 

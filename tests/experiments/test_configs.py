@@ -20,7 +20,7 @@ from uavbench.paths import configs_dir
 from uavbench.problems.terrain.suite import needs_download, suite
 
 CONFIGS = configs_dir()
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
 
 
