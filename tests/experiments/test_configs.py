@@ -22,6 +22,10 @@ from uavbench.problems.terrain.suite import needs_download, suite
 CONFIGS = configs_dir()
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
+# the grids whose planning composes 30 cells and more (5-20 s each on 2 cores): the slow tier
+LARGE = {"equal_fe", "smoke", "suite", "table2", "table2_embedded", "table2_spherical"}
+PLANNED = [pytest.param(name, marks=pytest.mark.slow) if name in LARGE else name
+           for name in EXPERIMENTS]
 
 
 def _compose(overrides: list[str], hydra: bool = False):
@@ -46,9 +50,13 @@ def test_algorithm_config_states_the_code_defaults(key):
     assert config["params"] == listed
 
 
-# the sample designs plan hundreds of cells: 3.4 and 2.1 s on the 2-core AMD VM, their
-# variants sharing one compose per (algorithm, problem) (experiments.cells; 36 and 13 s before)
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_composes(experiment):
+    cfg = _compose([f"experiment={experiment}"], hydra=True)
+    check_grid(OmegaConf.to_container(cfg.sweep, resolve=True))
+
+
+@pytest.mark.parametrize("experiment", PLANNED)
 def test_every_experiment_composes_and_plans(experiment):
     cfg = _compose([f"experiment={experiment}"], hydra=True)
     sweep = OmegaConf.to_container(cfg.sweep, resolve=True)

@@ -204,6 +204,7 @@ def test_curve_columns_become_the_arrays_pyarrow_makes():
         np.testing.assert_array_equal(got.to_numpy(zero_copy_only=False), column)
 
 
+@pytest.mark.slow  # a whole smoke sweep in its own process
 def test_a_sweep_states_its_phases_for_the_bench(tmp_path):
     """The sweep's last line gives its planning, pool and collecting times; the bench's
     protocol reads them (``bench.protocol.sweep_phases``)."""

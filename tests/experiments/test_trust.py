@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from forked import forked_cli
 from hydra import compose, initialize_config_dir
 
 from uavbench.algorithms import ALGORITHMS, pso
@@ -376,7 +377,7 @@ def test_export_mission_refuses_unsafe_missions_and_writes_nothing(tmp_path, arg
                                                                    message):
     directory = _facade_dir(tmp_path, rows)
     out = tmp_path / "missions"
-    done = _cli("export-mission", str(directory), "--out", str(out), *args)
+    done = forked_cli("export-mission", str(directory), "--out", str(out), *args, cwd=tmp_path)
     assert done.returncode == 2, done.stdout
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1
     assert "Traceback" not in done.stderr and not out.exists()
@@ -415,7 +416,7 @@ CLI_REFUSALS = [
 @pytest.mark.parametrize("args", CLI_REFUSALS, ids=lambda a: " ".join(a))
 def test_every_cli_refusal_is_one_line_exit_2_without_a_traceback(tmp_path, args):
     extra = [f"results_dir={tmp_path}"] if args[0] in ("run", "sweep") else []
-    done = _cli(*args, *extra, cwd=tmp_path)
+    done = forked_cli(*args, *extra, cwd=tmp_path)
     assert done.returncode == 2, (done.stdout, done.stderr)
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "error" in lines[0] and "Traceback" not in done.stderr, lines
