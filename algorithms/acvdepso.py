@@ -41,7 +41,8 @@ class Params(pso.Params):
     de_scale: float = 0.5                 # F of the DE move (docs/fidelity.md §H3)
     de_crossover: float = 0.9             # CR of the DE move (docs/fidelity.md §H3)
     cauchy_scale: float = 0.1             # lambda_0 of lambda_t (docs/fidelity.md §H3)
-    iterations: int = 150                 # T_m, the schedule's horizon (runner budget should match)
+    iterations: int | None = None         # T_m, the Cauchy schedule's horizon; None: the run's
+    max_evaluations: int | None = None    # the evaluation budget T_m is derived from if unset
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -52,7 +53,9 @@ class Params(pso.Params):
         check_range("acvdepso", "de_scale", self.de_scale, 0.0, 2.0)
         check_range("acvdepso", "de_crossover", self.de_crossover, 0.0, 1.0)
         check_range("acvdepso", "cauchy_scale", self.cauchy_scale, 0.0, 10.0)
-        check_positive_int("acvdepso", "iterations", self.iterations, 1)
+        for field in ("iterations", "max_evaluations"):
+            if getattr(self, field) is not None:
+                check_positive_int("acvdepso", field, getattr(self, field), 1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -71,9 +74,25 @@ class State(StateBase):
         return self.best_x
 
 
+def horizon(params: Params) -> int:
+    """T_m: ``iterations``, else the iterations an evaluation budget allows after the first
+    population, ceil((max_evaluations - N) / (N + 1)) (a population move and the Cauchy step
+    each iteration; docs/fidelity.md §H2). The runner fills both from the run's budget where
+    they are None."""
+    if params.iterations is not None:
+        return params.iterations
+    if params.max_evaluations is None:
+        raise ValueError("acvdepso.iterations / acvdepso.max_evaluations: the Cauchy schedule "
+                         "needs a horizon; run through the runner (it fills them from the "
+                         "budget) or set one, got both null")
+    n = params.population_size
+    return max(1, -(-(params.max_evaluations - n) // (n + 1)))
+
+
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
          rng: np.random.Generator) -> tuple[State, np.ndarray]:
     lower, upper = as_bounds(lower, upper)
+    horizon(params)  # refused here, before any draw, when there is none
     n = params.population_size
     vmax = params.velocity_fraction * (upper - lower)
     # position and velocity initialisation, eqs. (7)-(8), as in algorithms/pso.py
@@ -90,7 +109,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     if state.cauchy_next:
         # adaptive Cauchy perturbation of g (docs/fidelity.md §H2):
         # g' = clip(g + lambda_t (X_U - X_L) o c)
-        lam = params.cauchy_scale * max(0.0, 1.0 - t / params.iterations)
+        lam = params.cauchy_scale * max(0.0, 1.0 - t / horizon(params))
         c = rng.standard_cauchy(state.best_x.shape[0])
         return state, cauchy_step(state.best_x, lam, c, state.lower, state.upper)
     if t % 2 == 1:  # odd iteration: the canonical PSO move, eqs. (15)-(18)

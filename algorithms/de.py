@@ -7,14 +7,16 @@ the paper's code lineage is built on (docs/fidelity.md §D1): a scale vector
 beta ~ U(0.2, 0.8)^D redrawn per mutant, pCR = 0.2, clipping after mutation, strict "<"
 selection and in-place (asynchronous) replacement.
 
-In-place replacement is exact and batched, by speculation (as SPSO's asynchronous best,
-``algorithms/pso.py``). A generation's donors and randoms are drawn up front; the trials of
-all targets not yet settled are asked at once against the current population; after their
-evaluation the batch is cut just before the first target with a donor among the batch's
-earlier targets that was really replaced. Every kept trial then saw exactly what the
-particle-by-particle loop shows it; the rest are discarded unseen (``State.discarded``) and
-asked again. The result equals the sequential loop with N function evaluations per
-generation; the discarded rows cost wall time only, and few when few trials are accepted.
+In-place replacement is exact and batched. A generation's donors and randoms are drawn up
+front. With ``batching: exact`` (the default) the targets are asked in the largest groups
+whose trials cannot depend on one another: a group ends before the first target with a
+donor among the group's earlier targets, so every trial sees what the target-by-target loop
+shows it and every row asked is counted. With ``batching: speculative`` (for cheap
+problems: fewer, larger asks) the trials of all targets not yet settled are asked at once;
+after their evaluation the batch is cut just before the first target with a donor among the
+batch's earlier targets that was really replaced, and the rest are discarded unseen
+(``State.discarded``) and asked again. Both equal the sequential loop with N function
+evaluations per generation.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class Params:
     crossover_rate: float = 0.2           # pCR (YPEA107; Storn-Price / PlatEMO CR = 0.9)
     selection: str = "strict"             # "strict" <, or "non_strict" <= (docs/fidelity.md §D3)
     replacement: str = "in_place"         # "in_place" (YPEA107, asynchronous) | "generational"
+    batching: str = "exact"               # in place: "exact" groups | "speculative" (discards)
 
     def __post_init__(self) -> None:
         check_positive_int("de", "population_size", self.population_size, 4)
@@ -54,6 +57,7 @@ class Params:
         check_range("de", "crossover_rate", self.crossover_rate, 0.0, 1.0)
         check_choice("de", "selection", self.selection, ("strict", "non_strict"))
         check_choice("de", "replacement", self.replacement, ("in_place", "generational"))
+        check_choice("de", "batching", self.batching, ("exact", "speculative"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,8 +87,14 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
         donors, scale, cross = draw_generation(params, n, state.X.shape[1], rng)
     else:
         donors, scale, cross = state.donors, state.scale, state.cross
-    # generational: the whole generation; in place: every target not yet settled
-    rows = slice(0, n) if params.replacement == "generational" else slice(state.cursor, n)
+    # generational: the whole generation; in place: every target not yet settled, or (exact)
+    # those up to the first whose donors include an earlier one of them
+    if params.replacement == "generational":
+        rows = slice(0, n)
+    elif params.batching == "exact":
+        rows = slice(state.cursor, exact_group_end(donors, state.cursor))
+    else:
+        rows = slice(state.cursor, n)
     U = trial_vectors(state.X, rows, donors, scale, cross, state.lower, state.upper)
     return evolve(state, donors=donors, scale=scale, cross=cross, pending=rows), U
 
@@ -111,6 +121,18 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
         changes.update(cursor=0, donors=None, scale=None, cross=None,
                        iteration=state.iteration + 1)
     return evolve(state, **changes)
+
+
+def exact_group_end(donors: np.ndarray, start: int) -> int:
+    """The end of the exact group from target ``start``: the first later target with a donor
+    among the group's earlier targets (start .. itself - 1), else N. No trial of the group
+    depends on the selection of another, so they are priced together and all kept."""
+    targets = np.arange(start, donors.shape[0])
+    later = donors[start:]
+    inside = ((later >= start) & (later < targets[:, None])).any(axis=1)
+    inside[0] = False  # the first target's donors are settled or not yet reached
+    hits = np.flatnonzero(inside)
+    return start + (int(hits[0]) if hits.size else targets.shape[0])
 
 
 def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:

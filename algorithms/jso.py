@@ -48,8 +48,8 @@ class Params:
     memory_f_init: float = 0.3            # M_F at start (jSO)
     memory_cr_init: float = 0.8           # M_CR at start (jSO)
     fixed_memory: float = 0.9             # the last entry M_F,H = M_CR,H = 0.9 (iL-SHADE / jSO)
-    iterations: int | None = 150          # G_max horizon (iteration budget), or None
-    max_evaluations: int | None = None    # max_nfe horizon (evaluation budget), or None
+    iterations: int | None = None         # G_max horizon; None: the run's iteration budget
+    max_evaluations: int | None = None    # max_nfe horizon; None: the run's evaluation budget
 
     def __post_init__(self) -> None:
         shade.check_population(OWNER, self.population_size, self.min_population_size)
@@ -107,6 +107,7 @@ def clamp_by_stage(F: np.ndarray, CR: np.ndarray, spent: float) -> tuple[np.ndar
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
          rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    shade.require_horizon(OWNER, params.iterations, params.max_evaluations)
     n_init = initial_size(params, np.asarray(lower).shape[0])
     return shade.initial_state(lower, upper, rng, n_init, params.memory_size,
                                params.memory_f_init, params.memory_cr_init,

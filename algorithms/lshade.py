@@ -8,8 +8,8 @@ round(18 D) to N_min = 4 over the run; |A| = round(2.6 N); p = 0.11; the midpoin
 violated bounds. The shared machinery and the horizon rule are in ``algorithms/shade.py``.
 
 Horizon: ``max_evaluations`` (MAX_NFE) when the budget is in evaluations; with an
-iteration budget the schedule runs on generations / ``iterations`` (the yaml binds both
-fields to the run's budget).
+iteration budget the schedule runs on generations / ``iterations``. Left None, both are the
+run's budget (the runner fills them: ``experiments.runner.with_horizon``).
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ class Params:
     p_best: float = 0.11                  # p of current-to-pbest/1 (L-SHADE)
     memory_f_init: float = 0.5            # M_F entries at start (SHADE)
     memory_cr_init: float = 0.5           # M_CR entries at start (SHADE)
-    iterations: int | None = 150          # G_max horizon (iteration budget), or None
-    max_evaluations: int | None = None    # MAX_NFE horizon (evaluation budget), or None
+    iterations: int | None = None         # G_max horizon; None: the run's iteration budget
+    max_evaluations: int | None = None    # MAX_NFE horizon; None: the run's evaluation budget
 
     def __post_init__(self) -> None:
         shade.check_population(OWNER, self.population_size, self.min_population_size)
@@ -61,6 +61,7 @@ def initial_size(params: Params, dim: int) -> int:
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
          rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    shade.require_horizon(OWNER, params.iterations, params.max_evaluations)
     n_init = initial_size(params, np.asarray(lower).shape[0])
     return shade.initial_state(lower, upper, rng, n_init, params.memory_size,
                                params.memory_f_init, params.memory_cr_init)

@@ -10,11 +10,13 @@ mirroring, asynchronous global best, redrawing the swarm until one particle is f
 are fields of ``Params``; SPSO (``algorithms/spso.py``) is this update on the spherical
 encoding with those fields switched on.
 
-The asynchronous global best is exact and batched: a tail of the swarm is moved with the
-current global best and evaluated; the rows up to and including the first one that
-improves the global best are kept, the rest are discarded unseen (``State.discarded``)
-and moved again with the new best. The result equals the reference's particle-by-particle
-loop; the discarded rows cost wall time, not function evaluations.
+The asynchronous global best is exact. With ``batching: exact`` (the default) each particle
+is asked alone, moved with the global best its predecessors left: every row asked is
+counted. With ``batching: speculative`` (for cheap problems: fewer, larger asks) the tail of
+the swarm is moved with the current global best and evaluated; the rows up to and including
+the first one that improves the global best are kept, the rest are discarded unseen
+(``State.discarded``) and moved again with the new best. Both equal the reference's
+particle-by-particle loop.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ class Params:
     initial_velocity: str = "uniform"     # eq. (8) "uniform" in [V_L, V_U]; SPSO code: "zero"
     boundary: str = "clip"                # eq. (18) "clip"; SPSO code: "mirror" (negate v, clip)
     gbest_update: str = "synchronous"     # eqs. (15)-(19) matrix form; SPSO code: "asynchronous"
+    batching: str = "exact"               # asynchronous: "exact" (one a row) | "speculative"
 
     def __post_init__(self) -> None:
         owner = type(self).__module__.rsplit(".", 1)[-1]
@@ -59,6 +62,7 @@ class Params:
         check_choice(owner, "initial_velocity", self.initial_velocity, ("uniform", "zero"))
         check_choice(owner, "boundary", self.boundary, ("clip", "mirror"))
         check_choice(owner, "gbest_update", self.gbest_update, ("synchronous", "asynchronous"))
+        check_choice(owner, "batching", self.batching, ("exact", "speculative"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -100,7 +104,7 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
     if state.cursor == 0:
         R1, R2 = draw_pair(rng, state.X.shape)
         state = evolve(state, R1=R1, R2=R2)
-    rows = slice(state.cursor, None)
+    rows = slice(state.cursor, state.cursor + 1 if params.batching == "exact" else None)
     V, X = move(params, state, state.R1[rows], state.R2[rows], rows)
     return evolve(state, pending_V=V), X
 

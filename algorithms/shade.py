@@ -59,14 +59,20 @@ class State(StateBase):
 
 
 def check_horizon(owner: str, iterations: object, max_evaluations: object) -> None:
-    """At least one horizon; each a positive integer or None."""
+    """Each horizon a positive integer or None (None: the run's, filled by the runner)."""
     for field, value in (("iterations", iterations), ("max_evaluations", max_evaluations)):
         if value is not None:
             check_positive_int(owner, field, value, 1)
+
+
+def require_horizon(owner: str, iterations: int | None, max_evaluations: int | None) -> None:
+    """At ``init``: the schedules need a horizon. The runner fills both from the run's
+    budget (``experiments.runner.with_horizon``); calling ``init`` without a runner needs
+    one set by hand."""
     if iterations is None and max_evaluations is None:
         raise ValueError(f"{owner}.iterations / {owner}.max_evaluations: the schedules need a "
-                         "horizon; set one (the yaml binds them to budget.iterations and "
-                         "budget.evaluations), got both null")
+                         "horizon; run through the runner (it fills them from the budget) or "
+                         "set one, got both null")
 
 
 def check_population(owner: str, population_size: object, min_population_size: int) -> None:

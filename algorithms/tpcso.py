@@ -37,7 +37,8 @@ from uavbench.checks import check_bool, check_choice, check_positive_int, check_
 class Params:
     population_size: int = 500            # N (FWL-PSO Table 1; docs/fidelity.md §T4)
     phi: float = 0.1                      # phi on the attractor, never 0 (docs/fidelity.md §T4)
-    iterations: int = 150                 # T_m, the schedule's horizon (runner budget should match)
+    iterations: int | None = None         # T_m, the phases' horizon; None: the run's
+    max_evaluations: int | None = None    # the evaluation budget T_m is derived from if unset
     tau1: float = 1 / 3                   # phase 1 -> 2 at t / T = tau1 (docs/fidelity.md §T4)
     tau2: float = 2 / 3                   # phase 2 -> 3 at t / T = tau2 (docs/fidelity.md §T4)
     phase2_exemplar: str = "mean_of_bests"  # docs/fidelity.md §T3; or other_best, top_q_mean
@@ -50,7 +51,9 @@ class Params:
     def __post_init__(self) -> None:
         check_positive_int("tpcso", "population_size", self.population_size, 4)
         check_range("tpcso", "phi", self.phi, 0.0, 10.0)
-        check_positive_int("tpcso", "iterations", self.iterations, 1)
+        for field in ("iterations", "max_evaluations"):
+            if getattr(self, field) is not None:
+                check_positive_int("tpcso", field, getattr(self, field), 1)
         check_range("tpcso", "tau1", self.tau1, 0.0, 1.0)
         check_range("tpcso", "tau2", self.tau2, 0.0, 1.0)
         if self.tau1 > self.tau2:
@@ -81,6 +84,7 @@ class State(StateBase):
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
          rng: np.random.Generator) -> tuple[State, np.ndarray]:
     lower, upper = as_bounds(lower, upper)
+    horizon(params)  # refused here, before any draw, when there is none
     X = uniform_in_box(rng, lower, upper, params.population_size)
     state = State(lower=lower, upper=upper, X=X, V=np.zeros_like(X),
                   fitness=np.full(X.shape[0], np.inf), best_x=X[0], best_f=np.inf,
@@ -137,9 +141,23 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
                    iteration=state.iteration + 1, w=state.w * params.inertia_damping)
 
 
+def horizon(params: Params) -> int:
+    """T_m: ``iterations``, else the generations an evaluation budget allows after the first
+    population, ceil((max_evaluations - N) / (N / 2)) (N / 2 losers priced a generation;
+    docs/fidelity.md §T4). The runner fills both from the run's budget where they are None."""
+    if params.iterations is not None:
+        return params.iterations
+    if params.max_evaluations is None:
+        raise ValueError("tpcso.iterations / tpcso.max_evaluations: the phase schedule needs "
+                         "a horizon; run through the runner (it fills them from the budget) "
+                         "or set one, got both null")
+    n = params.population_size
+    return max(1, -(-(params.max_evaluations - n) // (n // 2)))
+
+
 def phase(params: Params, completed: int) -> int:
     """Phase of the next generation, by progress tau = t / T_m (t completed generations)."""
-    tau = completed / params.iterations
+    tau = completed / horizon(params)
     return 1 if tau < params.tau1 else (2 if tau < params.tau2 else 3)
 
 

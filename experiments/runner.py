@@ -6,6 +6,7 @@ does, counts every row it evaluates, and records the best-so-far after every ite
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from functools import cached_property
@@ -102,6 +103,26 @@ class Counter:
         return f
 
 
+HORIZON_FIELDS = {"iterations": "iterations", "max_evaluations": "evaluations"}
+
+
+def with_horizon(params: Any, budget: Budget) -> Any:
+    """The run's horizon handed to the optimizer, the one channel for every schedule.
+
+    A ``Params`` dataclass field ``iterations`` or ``max_evaluations`` whose value is None is
+    filled with the budget's ``iterations`` or ``evaluations`` (a value set by the user or
+    the config is kept; a budget without one leaves None). L-SHADE's and jSO's population
+    reduction, TPCSO's phases, ACVDEPSO's Cauchy scale and nevergrad's budget follow the
+    run's budget through it, built-in or plug-in, however the run is built."""
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        return params
+    names = {f.name for f in dataclasses.fields(params)}
+    changes = {field: getattr(budget, source) for field, source in HORIZON_FIELDS.items()
+               if field in names and getattr(params, field) is None
+               and getattr(budget, source) is not None}
+    return dataclasses.replace(params, **changes) if changes else params
+
+
 def _name(problem: Problem) -> str:
     return getattr(problem, "name", type(problem).__name__)
 
@@ -160,6 +181,7 @@ def run(algorithm: Algorithm, params: Any, problem: Problem, budget: Budget,
     """
     t0 = time.perf_counter()
     counter = Counter()
+    params = with_horizon(params, budget)
     state = start(algorithm, params, problem, rng, counter, max_redraws)
     iterations, evaluations, bests = [0], [counter.computed - state.discarded], \
         [algorithm.best(state)[1]]

@@ -48,8 +48,9 @@ CONFIG_OVERRIDES = {"budget": "${uavbench_evaluations:${oc.select:budget.evaluat
 class Params:
     optimizer: str = "NGOpt"              # a name of nevergrad.optimizers.registry
     population_size: int = 20             # candidates per iteration (num_workers)
-    budget: int = 0                       # nevergrad's evaluation budget; 0: unset (the
-    #                                       Hydra node sets the run's: CONFIG_OVERRIDES)
+    budget: int = 0                       # nevergrad's evaluation budget; 0: the run's
+    iterations: int | None = None         # the run's horizon (the runner fills both): 0 budget
+    max_evaluations: int | None = None    # = max_evaluations, else N (iterations + 1)
     infeasible_cost: float = 1e20         # the loss told for +inf (under nevergrad's cap)
 
     def __post_init__(self) -> None:
@@ -58,22 +59,38 @@ class Params:
                              f"registry (NGOpt, TwoPointsDE, ...), got {self.optimizer!r}")
         check_positive_int("nevergrad", "population_size", self.population_size, 1)
         check_positive_int("nevergrad", "budget", self.budget, 0)
+        for field in ("iterations", "max_evaluations"):
+            if getattr(self, field) is not None:
+                check_positive_int("nevergrad", field, getattr(self, field), 1)
         check_range("nevergrad", "infeasible_cost", self.infeasible_cost, 1.0, 4.9e20)
+
+
+def budget_of(params: Params) -> int:
+    """nevergrad's evaluation budget: ``budget``, else the run's horizon (its evaluations,
+    else population x (iterations + 1)); 0 when neither is known."""
+    if params.budget:
+        return params.budget
+    if params.max_evaluations is not None:
+        return params.max_evaluations
+    if params.iterations is not None:
+        return params.population_size * (params.iterations + 1)
+    return 0
 
 
 def _asked(state: LibraryState, params: Params) -> tuple[LibraryState, np.ndarray]:
     engine, step = take(state, "nevergrad")
     n = params.population_size
-    if params.budget:
-        n = min(n, params.budget - engine.num_ask)  # never past nevergrad's budget
+    budget = budget_of(params)
+    if budget:
+        n = min(n, budget - engine.num_ask)  # never past nevergrad's budget
         if n <= 0:
-            raise ValueError(f"nevergrad.budget: {params.budget} evaluations spent before the "
+            raise ValueError(f"nevergrad.budget: {budget} evaluations spent before the "
                              f"run's budget; set algorithm.params.budget to the run's budget")
     try:
         candidates = [engine.ask() for _ in range(n)]
     except AssertionError as error:  # e.g. NGOpt's choice of optimizer needs a budget
         raise ValueError(f"nevergrad.optimizer {params.optimizer!r} refused to ask (budget "
-                         f"{params.budget or 'unset'}; NGOpt needs nevergrad.budget > 0): "
+                         f"{budget or 'unset'}; NGOpt needs nevergrad.budget > 0): "
                          f"{error}") from None
     X = np.array([np.asarray(c.value, dtype=np.float64) for c in candidates])
     return replace(state, step=step, pending=candidates), clip_to_box(X, state.lower,
@@ -94,7 +111,7 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
                                                                          state.upper)
         space.random_state = np.random.RandomState(seed_from(rng))
         engine = registry[params.optimizer](parametrization=space,
-                                            budget=params.budget or None,
+                                            budget=budget_of(params) or None,
                                             num_workers=params.population_size)
     return ask(params, replace(state, engine=Engine(engine)), rng)
 

@@ -16,3 +16,4 @@ params:
   de_crossover: 0.9           # CR
   cauchy_scale: 0.1           # lambda_0: lambda_t = lambda_0 (1 - t / T)
   iterations: ${budget.iterations}  # T_m, the Cauchy schedule's horizon: the run's budget
+  max_evaluations: ${budget.evaluations}  # T_m from the evaluations when iterations is null

@@ -8,3 +8,4 @@ params:
   crossover_rate: 0.2         # pCR (YPEA107; Storn-Price / PlatEMO use 0.9)
   selection: strict           # "<" (YPEA107); non_strict "<=" (Storn's code)
   replacement: in_place       # YPEA107 replaces inside the generation (exact); or generational
+  batching: exact             # independent targets asked together, none discarded; speculative

@@ -10,4 +10,5 @@ params:
   velocity_fraction: 0.5      # alpha (SPSO_MAIN.m)
   initial_velocity: zero      # SPSO_MAIN.m
   boundary: mirror            # SPSO_MAIN.m
-  gbest_update: asynchronous  # SPSO_MAIN.m: exact, batched with speculation
+  gbest_update: asynchronous  # SPSO_MAIN.m: the global best updated after every particle
+  batching: exact             # each particle asked alone (terrain: one fused loop); speculative

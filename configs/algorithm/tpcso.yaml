@@ -6,6 +6,7 @@ params:
   population_size: 500        # N (§4.1)
   phi: 0.1                    # social factor (PlatEMO CSO default; phi = 0 collapses the phases)
   iterations: ${budget.iterations}  # T_m, the phase schedule's horizon: the run's budget
+  max_evaluations: ${budget.evaluations}  # T_m from the evaluations when iterations is null
   tau1: 0.3333333333333333    # phase 1 -> 2 at t / T = 1/3 (assumed)
   tau2: 0.6666666666666666    # phase 2 -> 3 at t / T = 2/3 (assumed)
   phase2_exemplar: mean_of_bests  # mean_of_bests | other_best | top_q_mean

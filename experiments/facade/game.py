@@ -37,7 +37,7 @@ from uavbench.checks import (
     check_positive_int,
     dataclass_fields,
 )
-from uavbench.experiments.runner import Counter, iterate, start
+from uavbench.experiments.runner import Budget, Counter, iterate, start, with_horizon
 from uavbench.experiments.seeding import run_rng
 from uavbench.problems.facade.problem import (
     RIVAL_INITS,
@@ -92,6 +92,8 @@ def solve_game(scene: FacadeScene, algorithm: Algorithm, params: Any,
     counters = [Counter() for _ in range(M)]
     current = initial_paths(scene, settings.rival_init)          # (M, K, 3)
     problems = [FacadePlayerProblem(scene, m, rival_waypoints(current, m)) for m in range(M)]
+    # the game's T_m is each swarm's horizon (its schedules, where it has any)
+    params = with_horizon(params, Budget(iterations=settings.iterations))
     # lines 3-9: every swarm initialised and evaluated against the temporary strategies
     states = [start(algorithm, params, problems[m], rngs[m], counters[m]) for m in range(M)]
     current = np.stack([_waypoints(algorithm, s, scene) for s in states])
