@@ -68,6 +68,7 @@ def main(argv: list[str] | None = None) -> None:
     if not args.skip_peers:
         peers(problem, budget, ours)
     registry(problem, budget, args.data_dir)
+    batching(budget)
     scaling(problem, args.data_dir)
     memory(problem.name, args.data_dir)
     if args.pool:
@@ -238,6 +239,35 @@ def registry(problem, budget: Budget, data_dir: str | None) -> None:
           " evaluated speculatively and thrown away unseen\n  (the exact asynchronous updates"
           " of SPSO and DE speculate in the generic loop). A run that\n  differs from"
           " ask/tell's is flagged.\n")
+
+
+def batching(budget: Budget) -> None:
+    """The exact groups' overhead on a cheap problem (a 30-D sphere: no fused loop), against
+    speculation: the same numbers, every row counted against fewer, larger asks."""
+    from uavbench.problems import Sphere
+
+    print("3b. exact groups against speculation on a cheap problem (sphere, D = 30, N = 500;"
+          f" best of {REPEATS})")
+    print(f"  {'algorithm':24s} {'exact ms':>9s} {'specul. ms':>11s} {'ratio':>6s} "
+          f"{'discarded':>10s} {'same':>5s}")
+    for key, fields in (("de", {}), ("spso", {})):
+        algorithm = ALGORITHMS[key]
+        exact = algorithm.Params(**fields)
+        speculative = replace(exact, batching="speculative")
+        walls, results = {}, {}
+        for label, params in (("exact", exact), ("speculative", speculative)):
+            times = []
+            for _ in range(REPEATS):
+                result, wall = timed(run, algorithm, params, Sphere(dim=30), budget,
+                                     run_rng(0, key, "sphere"))
+                times.append(wall)
+            walls[label], results[label] = min(times), result
+        same = results["exact"].best_f == results["speculative"].best_f
+        print(f"  {algorithm.label:24s} {walls['exact'] * 1e3:9.1f} "
+              f"{walls['speculative'] * 1e3:11.1f} {walls['exact'] / walls['speculative']:6.2f} "
+              f"{results['speculative'].evaluations_discarded:10d} {str(same):>5s}")
+    print("  ratio = exact wall / speculative wall; discarded: the speculative run's rows thrown"
+          " away\n  (the exact run discards none)\n")
 
 
 def _fields(problem, data_dir: str | None) -> dict:
