@@ -37,6 +37,7 @@ Loop = Callable[..., Iterations | None]
 FUSED: dict[tuple[str, str], Loop | str] = {
     ("pso", "terrain"): "uavbench.fused.terrain:pso_iterations",
     ("spso", "terrain"): "uavbench.fused.terrain:pso_iterations",
+    ("de", "terrain"): "uavbench.fused.terrain:de_iterations",
 }
 
 

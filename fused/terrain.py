@@ -192,3 +192,71 @@ def pso_iterations(params, state, rng: np.random.Generator, problem, iterations:
     state = evolve(state, X=X, V=V, Xp=Xp, Jp=Jp, best_x=attractor.copy(), best_f=float(best_f),
                    attractor=attractor, w=w, iteration=state.iteration + done, pending_V=None)
     return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
+
+
+@njit(cache=CACHE)
+def _de_generation(X, J, donors, scale, cross, lower, upper, strict, best_f, best_x, kernel,
+                   costs):
+    """One generation of DE/rand/1/bin with in-place replacement, target by target, in
+    place: the mutant of eq. (D1) clipped to the box, the binomial crossover, the trial
+    priced at once and selected (strict "<" or "<="), donors read as the sequential loop
+    leaves them. Returns (best_f, finite); ``best_x`` follows the best trial."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    n, dim = X.shape
+    x, y, z, out, work = block_scratch(dim)
+    U = np.empty((1, dim))
+    for i in range(n):
+        a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
+        finite = True
+        for d in range(dim):
+            # mutation y = x_a + beta o (x_b - x_c), clipped to the box; binomial crossover
+            m = _clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+            U[0, d] = m if cross[i, d] else X[i, d]
+            finite = finite and np.isfinite(U[0, d])
+        if not finite:
+            return best_f, False
+        price_blocks(U, costs[i:i + 1], x, y, z, out, work, spherical, start, end, ncols,
+                     nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+        f = costs[i]
+        # greedy selection in place; the best so far (strict "<")
+        if f < J[i] if strict else f <= J[i]:
+            X[i, :] = U[0, :]
+            J[i] = f
+        if f < best_f:
+            best_f = f
+            best_x[:] = U[0, :]
+    return best_f, True
+
+
+def de_iterations(params, state, rng: np.random.Generator, problem, iterations: int | None,
+                  evaluations: int | None) -> Iterations | None:
+    """The fused loop of DE's in-place replacement (``algorithms/de.py``) on a terrain
+    problem: each generation's randoms drawn by ``de.draw_generation`` itself (numpy), then
+    the targets in turn, each trial priced once (nothing discarded). None for the
+    generational reading, mid-generation, before the first ``tell`` or with the numpy cost."""
+    from uavbench.algorithms.de import draw_generation
+
+    n, dim = state.X.shape
+    count = iterations_left(iterations, evaluations, n)
+    if params.replacement != "in_place" or not state.initialised or state.cursor != 0 or \
+            count < 1 or getattr(problem, "backend", None) != "numba":
+        return None
+    kernel = problem.row_kernel()[1]
+    X, J = np.array(state.X, dtype=np.float64, order="C"), np.array(state.fitness, dtype=np.float64)
+    best_x, best_f = np.array(state.best_x, dtype=np.float64), float(state.best_f)
+    lower, upper = np.ascontiguousarray(state.lower), np.ascontiguousarray(state.upper)
+    costs, bests = np.empty((count, n)), np.empty(count)
+    for t in range(count):
+        donors, scale, cross = draw_generation(params, n, dim, rng)
+        best_f, finite = _de_generation(X, J, np.ascontiguousarray(donors, dtype=np.int64),
+                                        np.ascontiguousarray(scale), np.ascontiguousarray(cross),
+                                        lower, upper, params.selection == "strict", best_f,
+                                        best_x, kernel, costs[t])
+        if not finite:
+            raise ValueError(f"problem {problem.name!r}: X holds non-finite values (NaN or inf)")
+        bests[t] = best_f
+    state = evolve(state, X=X, fitness=J, best_x=best_x, best_f=float(best_f),
+                   iteration=state.iteration + count, cursor=0, donors=None, scale=None,
+                   cross=None, pending=None)
+    return state, costs.reshape(-1), np.full(count, n, dtype=np.int64), bests

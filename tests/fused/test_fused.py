@@ -16,9 +16,12 @@ from uavbench.problems.terrain.scenario import read_config
 pytestmark = pytest.mark.kernels
 
 ENTRIES = sorted({algorithm for algorithm, kind in FUSED if kind == "terrain"})
+READINGS = {"pso": ({}, {"gbest_update": "asynchronous", "boundary": "mirror"}),
+            "spso": ({}, {"gbest_update": "synchronous", "boundary": "clip"}),
+            "de": ({}, {"selection": "non_strict"})}
 CASES = [(key, encoding, cost, fields) for key in ENTRIES
          for encoding in ("cartesian", "spherical") for cost in ("spso", "paper")
-         for fields in ({}, {"gbest_update": "asynchronous", "boundary": "mirror"})]
+         for fields in READINGS[key]]
 
 
 def _problem(encoding: str, cost: str):
@@ -60,6 +63,16 @@ def test_an_evaluation_budget_stops_at_the_same_iteration(key):
     problem = _problem("spherical", "spso")
     params = build_params(key, {"population_size": 40})
     _same(*_pair(key, params, problem, Budget(iterations=None, evaluations=1_234)))
+
+
+def test_every_entry_has_its_readings_here():
+    assert set(READINGS) == set(ENTRIES)
+
+
+def test_the_generational_reading_declines_the_loop():
+    problem = _problem("cartesian", "spso")
+    params = build_params("de", {"population_size": 30, "replacement": "generational"})
+    _same(*_pair("de", params, problem, Budget(iterations=8)))
 
 
 def test_long_runs_go_through_the_loop_in_chunks(monkeypatch):
