@@ -30,7 +30,15 @@ from typing import Any
 import numpy as np
 
 from uavbench.algorithms.base import Algorithm
-from uavbench.experiments.runner import Budget, Counter, RunResult, iterate, run, start
+from uavbench.experiments.runner import (
+    Budget,
+    Counter,
+    RunResult,
+    iterate,
+    run,
+    start,
+    with_horizon,
+)
 from uavbench.problems.benchmarks import Sphere
 
 RULES = ("interface", "shapes", "bounds", "counted evaluations", "monotone best",
@@ -204,6 +212,7 @@ def _check_run(result: RunResult, watched: _Watched, dim: int, iterations: int) 
 
 def _check_one_iterate(algorithm: Algorithm, params: Any, problem: _Watched, seed: int) -> None:
     rng = np.random.default_rng(seed)
+    params = with_horizon(params, Budget(iterations=3))  # as run() hands the horizon
     state = _guarded(lambda: start(algorithm, params, problem, rng, Counter()))
     if state.iteration != 0:
         raise ContractError("one iterate = one iteration", f"State.iteration is "

@@ -12,6 +12,7 @@ params:
   initial_velocity: uniform
   boundary: clip
   gbest_update: synchronous
+  batching: exact             # (PSO's field; used by the asynchronous update only)
   de_scale: 0.5               # F of the DE/rand/1/bin move on the personal bests
   de_crossover: 0.9           # CR
   cauchy_scale: 0.1           # lambda_0: lambda_t = lambda_0 (1 - t / T)

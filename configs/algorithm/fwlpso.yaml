@@ -11,6 +11,7 @@ params:
   initial_velocity: uniform   # eq. (8)
   boundary: clip              # eq. (18)
   gbest_update: synchronous   # eqs. (15)-(19); F is refreshed once per iteration
+  batching: exact             # (PSO's field; used by the asynchronous update only)
   elite_count: 25             # p (Table 1)
   weiszfeld_iterations: 25    # N_f (Table 1)
   weiszfeld_start: centroid   # F_1, "any point" (§2.2 iii): centroid | previous

@@ -11,3 +11,4 @@ params:
   initial_velocity: uniform   # eq. (8); the SPSO code's lineage uses zero
   boundary: clip              # eq. (18); the SPSO code mirrors the velocity
   gbest_update: synchronous   # eqs. (15)-(19); the SPSO code is asynchronous
+  batching: exact             # asynchronous only: one particle an ask, or speculative

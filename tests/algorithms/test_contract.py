@@ -75,7 +75,12 @@ def test_the_kit_names_a_fused_loop_that_is_not_the_generic_run(monkeypatch):
 @pytest.mark.parametrize("key", KEYS)
 def test_evaluations_match_the_budget_table(key):
     algorithm = ALGORITHMS[key]
-    result = run(algorithm, algorithm.Params(), Sphere(dim=30), Budget(iterations=150),
+    params = algorithm.Params()
+    if getattr(params, "gbest_update", None) == "asynchronous":
+        # the same counts as the exact one-particle asks, in a fraction of their time on a
+        # cheap problem (the exact path: tests/algorithms/test_pso_family.py)
+        params = replace(params, batching="speculative")
+    result = run(algorithm, params, Sphere(dim=30), Budget(iterations=150),
                  np.random.default_rng(1))
     assert result.iterations == 150
     per_iteration = np.diff(result.curve["evaluations"])

@@ -127,9 +127,10 @@ def _reference_de(params: de.Params, problem: Sphere, generations: int,
     return X, f
 
 
-def test_de_chunked_in_place_equals_sequential_loop() -> None:
+@pytest.mark.parametrize("batching", ["exact", "speculative"])
+def test_de_chunked_in_place_equals_sequential_loop(batching) -> None:
     problem = Recording(Sphere(dim=4, shift=3.0))
-    params = de.Params(population_size=12)
+    params = de.Params(population_size=12, batching=batching)
     rng, counter = np.random.default_rng(11), Counter()
     state = start(de.ALGORITHM, params, problem, rng, counter)
     for _ in range(15):
@@ -138,7 +139,11 @@ def test_de_chunked_in_place_equals_sequential_loop() -> None:
     np.testing.assert_array_equal(state.X, X)
     np.testing.assert_array_equal(state.fitness, f)
     assert counter.computed - state.discarded == 12 * 16  # exactly N per generation
-    assert state.discarded > 0 and problem.calls > 15   # the speculation was cut, and re-asked
+    assert problem.calls > 16  # more than one ask a generation
+    if batching == "exact":
+        assert state.discarded == 0  # every row asked was counted
+    else:
+        assert state.discarded > 0  # the speculation was cut, and re-asked
     # generational replacement is a different algorithm on the same draws
     params_g = replace(params, replacement="generational")
     rng = np.random.default_rng(11)

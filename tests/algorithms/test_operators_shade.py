@@ -262,7 +262,8 @@ def test_initial_population_sizes():
 
 @pytest.mark.parametrize("make, message", [
     (lambda: lshade.Params(population_size=3), "lshade.population_size"),
-    (lambda: lshade.Params(iterations=None, max_evaluations=None), "horizon"),
+    (lambda: lshade.init(lshade.Params(), np.zeros(2), np.ones(2), np.random.default_rng(0)),
+     "horizon"),  # no horizon and no runner to fill it from the budget
     (lambda: lshade.Params(max_evaluations=0), "lshade.max_evaluations"),
     (lambda: jso.Params(p_min=0.3), "jso.p_min"),
     (lambda: jso.Params(p_direction="up"), "jso.p_direction"),

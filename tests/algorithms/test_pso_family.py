@@ -139,15 +139,17 @@ class _InfeasibleCorner(Sphere):
         return np.where(np.asarray(X)[:, 0] < 3.0, np.inf, f)
 
 
-def test_asynchronous_spso_equals_the_sequential_loop():
-    params = spso.Params(population_size=12)
+@pytest.mark.parametrize("batching", ["exact", "speculative"])
+def test_asynchronous_spso_equals_the_sequential_loop(batching):
+    params = spso.Params(population_size=12, batching=batching)
     problem = _InfeasibleCorner(dim=4, lower_bound=-5.0, upper_bound=5.0)
     result = run(spso.ALGORITHM, params, problem, Budget(iterations=6), np.random.default_rng(7),
                  max_redraws=1000)
     gx, gf = _sequential_spso(params, problem, 6, 7)
     assert result.best_f == gf
     assert np.array_equal(result.best_x, gx)
-    assert result.evaluations_discarded > 0  # the speculation was exercised
+    # exact: one particle an ask, nothing discarded; speculative: the tail was cut and re-asked
+    assert (result.evaluations_discarded > 0) == (batching == "speculative")
     # every redraw is counted: evaluations = redraws*N + N + T*N
     assert (result.evaluations - 12 * 7) % 12 == 0
 

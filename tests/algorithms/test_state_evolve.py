@@ -7,12 +7,13 @@ import pytest
 
 from uavbench.algorithms import ALGORITHMS
 from uavbench.algorithms.base import evolve
+from uavbench.experiments.runner import Budget, with_horizon
 
 
 @pytest.mark.parametrize("key", ["pso", "de", "ga", "llso", "tpcso", "acvdepso", "lshade"])
 def test_evolve_builds_what_replace_builds(key):
     algorithm = ALGORITHMS[key]
-    params = replace(algorithm.Params(), population_size=200)
+    params = with_horizon(replace(algorithm.Params(), population_size=200), Budget())
     state, _ = algorithm.init(params, np.zeros(3), np.ones(3), np.random.default_rng(0))
     fast = evolve(state, iteration=7, best_f=1.5)
     slow = replace(state, iteration=7, best_f=1.5)

@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from uavbench.algorithms import ALGORITHMS
 from uavbench.algorithms.plugins import register_configs
 from uavbench.experiments.grid import check_grid, expand_seeds
+from uavbench.experiments.runner import Budget, with_horizon
 from uavbench.experiments.sensitivity import variants as sensitivity_variants
 from uavbench.experiments.sweep import plan, run_specs
 from uavbench.paths import configs_dir
@@ -45,7 +46,9 @@ def test_algorithm_config_states_the_code_defaults(key):
     cfg = _compose([f"algorithm={key}"])
     config = OmegaConf.to_container(cfg.algorithm, resolve=True)
     assert config["name"] == key
-    defaults = dataclasses.asdict(ALGORITHMS[key].Params())
+    # the horizon fields as the runner fills them from the config's budget (with_horizon)
+    budget = Budget(**OmegaConf.to_container(cfg.budget, resolve=True))
+    defaults = dataclasses.asdict(with_horizon(ALGORITHMS[key].Params(), budget))
     listed = {k: list(v) if isinstance(v, tuple) else v for k, v in defaults.items()}
     assert config["params"] == listed
 
