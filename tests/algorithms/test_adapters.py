@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from forked import forked_cli
 
 from uavbench.algorithms import get_algorithm
 from uavbench.experiments.runner import Budget, run
@@ -89,10 +90,8 @@ def test_infeasible_costs_reach_each_library_as_documented():
                    "algorithm.params.population_size=40"])])
 def test_runs_on_e1_from_the_cli(name, overrides, tmp_path):
     pytest.importorskip(LIBRARIES[name])
-    out = subprocess.run([sys.executable, "-m", "uavbench", "run", f"algorithm={name}",
-                          "problem=e1", "budget.iterations=3", *overrides,
-                          f"results_dir={tmp_path}"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=600)
+    out = forked_cli("run", f"algorithm={name}", "problem=e1", "budget.iterations=3",
+                     *overrides, f"results_dir={tmp_path}", cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     (summary,) = tmp_path.glob(f"single/runs/{name}__e1__*/summary.json")
     row = json.loads(summary.read_text())

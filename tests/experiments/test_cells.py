@@ -89,7 +89,7 @@ def _data() -> str:
     return os.environ.get("UAVBENCH_TEST_DATA") or str(ROOT.parent / "shared" / "data")
 
 
-FAST = ("facade", "fidelity", "sensitivity", "suite_smoke", "tune")
+FAST = ("facade", "fidelity", "suite_smoke", "tune")
 EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
 
 

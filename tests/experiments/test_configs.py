@@ -24,7 +24,8 @@ CONFIGS = configs_dir()
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENTS = sorted(p.stem for p in (CONFIGS / "experiment").glob("*.yaml"))
 # the grids whose planning composes 30 cells and more (5-20 s each on 2 cores): the slow tier
-LARGE = {"equal_fe", "smoke", "suite", "table2", "table2_embedded", "table2_spherical"}
+LARGE = {"equal_fe", "sensitivity_sobol", "smoke", "suite", "table2", "table2_embedded",
+         "table2_spherical"}
 PLANNED = [pytest.param(name, marks=pytest.mark.slow) if name in LARGE else name
            for name in EXPERIMENTS]
 
