@@ -84,6 +84,7 @@ def test_infeasible_costs_reach_each_library_as_documented():
     assert told.best_f == 1.0
 
 
+@pytest.mark.slow  # a CLI run per library (the kit checks each one in the default tier)
 @pytest.mark.parametrize(("name", "overrides"), [
     ("cmaes", ["algorithm.params.population_size=40"]),
     ("nevergrad", ["algorithm.params.optimizer=TwoPointsDE",

@@ -150,6 +150,7 @@ def test_a_builtin_added_by_file_without_a_yaml_composes_and_plans(on_path, monk
         check_grid({"algorithms": ["nope"], "problems": ["e1"], "seeds": [0]})
 
 
+@pytest.mark.slow  # a Hydra multirun in its own process
 def test_hydra_multirun_over_an_import_path_and_an_entry_point(site, tmp_path):
     out = _cli(["run", "-m", f"algorithm={IMPORT_PATH},toyrs", "problem=e1",
                 "budget.iterations=2", f"results_dir={tmp_path}"], site, tmp_path)

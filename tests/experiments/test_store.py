@@ -71,6 +71,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     assert _numbers(tmp_path / "cut", "resume") == _numbers(tmp_path / "whole", "resume")
 
 
+@pytest.mark.slow  # a joblib-launched multirun and a serial sweep
 def test_hydra_joblib_launcher_equals_the_serial_sweep(tmp_path):
     # two variants: a multirun cell runs every variant, and the multirun ends collected
     common = ["sweep.seeds=[0,1]", "experiment_name=launch", "budget.iterations=20",

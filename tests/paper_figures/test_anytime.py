@@ -278,6 +278,7 @@ def test_report_has_the_anytime_and_suite_sections(tmp_path):
     assert 'id="skip-cmp-no-targets"' not in page
 
 
+@pytest.mark.slow  # a second whole report
 def test_report_notes_an_instance_without_targets(tmp_path):
     runs = suite_runs(blocks=2, seeds=5)
     curves = runs.assign(iteration=0, evaluations=10,

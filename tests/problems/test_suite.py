@@ -251,6 +251,7 @@ def test_suite_nodes_are_stored_only_when_a_command_names_an_instance():
     assert not names_suite_instances(["problem=g1-rough-dense-k99-1"])  # no such instance
 
 
+@pytest.mark.slow  # plans suite sweeps of many instances
 def test_sweeps_of_instances_still_plan(tmp_path):
     """Instances named in an experiment's file or in an override of the grid's problems are
     planned: their config nodes are stored before the cells are composed."""
