@@ -112,3 +112,14 @@ def test_a_schedule_derives_its_horizon_from_an_evaluation_budget(name):
     assert result.iterations == derived  # the run ends where the schedule does
     with pytest.raises(ValueError, match=rf"{name}.iterations / {name}.max_evaluations"):
         algorithm.init(params, *Penalised().bounds, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("name", ["tpcso", "acvdepso", "lshade"])
+def test_an_evaluation_budget_from_the_cli(name, tmp_path):
+    from forked import forked_cli
+
+    done = forked_cli("run", f"algorithm={name}", "problem=e1", "budget.iterations=null",
+                      "budget.evaluations=1500", "algorithm.params.population_size=40",
+                      f"results_dir={tmp_path}", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
