@@ -26,6 +26,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    derived_horizon,
     evolve,
     first_best,
     improve_personal_best,
@@ -79,14 +80,9 @@ def horizon(params: Params) -> int:
     population, ceil((max_evaluations - N) / (N + 1)) (a population move and the Cauchy step
     each iteration; docs/fidelity.md §H2). The runner fills both from the run's budget where
     they are None."""
-    if params.iterations is not None:
-        return params.iterations
-    if params.max_evaluations is None:
-        raise ValueError("acvdepso.iterations / acvdepso.max_evaluations: the Cauchy schedule "
-                         "needs a horizon; run through the runner (it fills them from the "
-                         "budget) or set one, got both null")
     n = params.population_size
-    return max(1, -(-(params.max_evaluations - n) // (n + 1)))
+    return derived_horizon("acvdepso", "Cauchy schedule", params.iterations,
+                           params.max_evaluations, n, n + 1)
 
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,

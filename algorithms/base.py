@@ -110,6 +110,21 @@ def uniform_in_box(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarra
     return lower + (upper - lower) * rng.random((n, lower.shape[0]))
 
 
+def derived_horizon(owner: str, schedule: str, iterations: int | None,
+                    max_evaluations: int | None, first: int, per_iteration: int) -> int:
+    """A schedule's T_m: ``iterations``, else the iterations an evaluation budget allows
+    after a first population of ``first`` rows, ceil((max_evaluations - first) /
+    per_iteration). The runner fills both from the run's budget where they are None
+    (``experiments.runner.with_horizon``); neither known is refused, naming the fields."""
+    if iterations is not None:
+        return iterations
+    if max_evaluations is None:
+        raise ValueError(f"{owner}.iterations / {owner}.max_evaluations: the {schedule} needs "
+                         "a horizon; run through the runner (it fills them from the budget) "
+                         "or set one, got both null")
+    return max(1, -(-(max_evaluations - first) // per_iteration))
+
+
 def clip_to_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Eqs. (16c)/(18c): the masked bound replacement is exactly an elementwise clip."""
     return np.minimum(np.maximum(X, lower), upper)

@@ -25,6 +25,7 @@ from uavbench.algorithms.base import (
     StateBase,
     as_bounds,
     clip_to_box,
+    derived_horizon,
     evolve,
     first_best,
     stable_order,
@@ -145,14 +146,9 @@ def horizon(params: Params) -> int:
     """T_m: ``iterations``, else the generations an evaluation budget allows after the first
     population, ceil((max_evaluations - N) / (N / 2)) (N / 2 losers priced a generation;
     docs/fidelity.md §T4). The runner fills both from the run's budget where they are None."""
-    if params.iterations is not None:
-        return params.iterations
-    if params.max_evaluations is None:
-        raise ValueError("tpcso.iterations / tpcso.max_evaluations: the phase schedule needs "
-                         "a horizon; run through the runner (it fills them from the budget) "
-                         "or set one, got both null")
     n = params.population_size
-    return max(1, -(-(params.max_evaluations - n) // (n // 2)))
+    return derived_horizon("tpcso", "phase schedule", params.iterations,
+                           params.max_evaluations, n, n // 2)
 
 
 def phase(params: Params, completed: int) -> int:
