@@ -46,18 +46,19 @@ def sources_digest() -> str:
     return total.hexdigest()
 
 
-def cache_is_fresh(stamp: Path | None = None) -> bool:
+def cache_is_fresh(stamp: Path | None = None, source: Path = HERE) -> bool:
     """Whether the loops may use numba's cache: True once this file's cache is known to
     be compiled against the present sources. A new digest is recorded in ``stamp`` (beside
     numba's in-tree cache) after this file's mtime is moved on, so that numba recompiles
-    it; False where either cannot be written (the loops then compile in each process)."""
+    it; False where either cannot be written (the loops then compile in each process).
+    ``source`` is the file whose mtime is moved on: this one (a test passes another)."""
     stamp = stamp or HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256"
     digest = sources_digest()
     try:
         if stamp.is_file() and stamp.read_text().strip() == digest:
             return True
         stamp.parent.mkdir(exist_ok=True)
-        os.utime(HERE)  # a modified source: numba drops this file's cached functions
+        os.utime(source)  # a modified source: numba drops this file's cached functions
         tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
         tmp.write_text(digest + "\n")
         tmp.replace(stamp)

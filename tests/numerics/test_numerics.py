@@ -96,17 +96,22 @@ def test_iterations_left_stops_at_the_iteration_that_reaches_the_evaluations():
 
 
 def test_the_fused_cache_is_dropped_when_the_cost_it_links_changes(tmp_path):
+    import os
+
     from uavbench.fused import terrain
 
-    stamp = tmp_path / "stamp"
+    stamp, source = tmp_path / "stamp", tmp_path / "terrain.py"
     stamp.write_text("the digest of another cost kernel\n")
-    before = terrain.HERE.stat().st_mtime_ns
-    assert terrain.cache_is_fresh(stamp)
+    source.write_text("")
+    os.utime(source, ns=(0, 0))
+    mine = terrain.HERE.stat().st_mtime_ns
+    assert terrain.cache_is_fresh(stamp, source)
     assert stamp.read_text().strip() == terrain.sources_digest()
-    assert terrain.HERE.stat().st_mtime_ns >= before  # numba's trigger: a modified source
-    touched = terrain.HERE.stat().st_mtime_ns
-    assert terrain.cache_is_fresh(stamp)  # the same sources: nothing touched
-    assert terrain.HERE.stat().st_mtime_ns == touched
+    assert source.stat().st_mtime_ns > 0  # numba's trigger: a modified source
+    os.utime(source, ns=(0, 0))
+    assert terrain.cache_is_fresh(stamp, source)  # the same sources: nothing touched
+    assert source.stat().st_mtime_ns == 0
+    assert terrain.HERE.stat().st_mtime_ns == mine  # the package's own file untouched
 
 
 def test_an_unwritable_stamp_compiles_without_the_cache(tmp_path):
@@ -114,4 +119,4 @@ def test_an_unwritable_stamp_compiles_without_the_cache(tmp_path):
 
     blocked = tmp_path / "file"
     blocked.write_text("")
-    assert not terrain.cache_is_fresh(blocked / "stamp")  # its folder is a file
+    assert not terrain.cache_is_fresh(blocked / "stamp", blocked)  # its folder is a file
