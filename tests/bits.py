@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 def same_bits(a, b) -> bool:
     """Equal dtypes, shapes and values, NaN where NaN and the same sign bits (+0 is not -0)."""
     a, b = np.asarray(a), np.asarray(b)
