@@ -19,7 +19,7 @@ With ``--suite`` it prints the suite's sections instead (``experiments/bench/sui
 every optimizer's run wall against its evaluations' cost alone on 6 suite instances, the
 native CMA-ES against pycma's, the cold and warm start of one small sweep and the store's
 work per run (``--suite-instances``, ``--suite-seeds``, ``--suite-evaluations``,
-``--suite-algorithms``, ``--suite-sweep`` size it).
+``--suite-algorithms``, ``--suite-sweep`` size it; ``--suite-sections a`` prints (a) alone).
 
 Timings are ratios against a baseline measured in the same process, never assertions.
 The peers come from ``pip install -e ".[bench]"`` (mealpy pins numpy <= 1.26: use a
@@ -75,11 +75,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--suite-evaluations", type=int, default=None, metavar="N",
                         help="with --suite: the evaluation budget (default: the suite's)")
     parser.add_argument("--suite-algorithms", default=None, metavar="A,B",
-                        help="with --suite: the optimizers (default: the suite's; cmaes and, "
-                             "where installed, pycma are always added)")
+                        help="with --suite: the optimizers (default: the suite's; with (b), "
+                             "cmaes and, where installed, pycma are always added)")
     parser.add_argument("--suite-sweep", default="suite_smoke", metavar="EXPERIMENT",
                         help="with --suite: the sweep started cold and warm (default "
                              "suite_smoke)")
+    parser.add_argument("--suite-sections", default="abcd", metavar="LETTERS",
+                        help="with --suite: which sections to print, e.g. a (default abcd; "
+                             "b and d time the runs of a)")
     args = parser.parse_args(argv)
     if args.suite:
         from uavbench.experiments.bench.suite import SuiteSize, bench
@@ -87,6 +90,7 @@ def main(argv: list[str] | None = None) -> None:
         try:
             size = SuiteSize(instances=args.suite_instances, seeds=args.suite_seeds,
                              evaluations=args.suite_evaluations, sweep=args.suite_sweep,
+                             sections=args.suite_sections,
                              algorithms=tuple(a for a in (args.suite_algorithms or "").split(",")
                                               if a))
         except ValueError as error:

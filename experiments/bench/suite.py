@@ -49,6 +49,7 @@ SUITE_INSTANCES = ("g1-smooth-sparse-k10-0", "g1-smooth-dense-k20-1", "g1-rough-
                    "g1-rough-dense-k10-2", "g1-jacksboro-sparse-k10-1",
                    "g1-jacksboro-dense-k20-2")
 EXECUTED = 10   # runs of (a) executed again through the sweep's whole path in (d)
+SECTIONS = "abcd"
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class SuiteSize:
     algorithms: tuple[str, ...] = ()      # (): the experiment's sweep.algorithms
     experiment: str = "suite"
     sweep: str = "suite_smoke"            # the sweep of (c)
+    sections: str = "abcd"                # which of (a)-(d) to print
+
 
     def __post_init__(self) -> None:
         if not 1 <= self.instances <= len(SUITE_INSTANCES):
@@ -71,6 +74,9 @@ class SuiteSize:
         if self.evaluations is not None and self.evaluations < 1:
             raise ValueError(f"bench --suite-evaluations: expected an integer >= 1, got "
                              f"{self.evaluations}")
+        if not self.sections or set(self.sections) - set(SECTIONS):
+            raise ValueError(f"bench --suite-sections: expected letters of {SECTIONS!r}, got "
+                             f"{self.sections!r}")
 
 
 @dataclass
@@ -85,26 +91,33 @@ class Timed:
 
 
 def bench(size: SuiteSize) -> None:
-    """Sections (a)-(d), printed in order."""
+    """Sections (a)-(d) (those of ``size.sections``), printed in order; (b) and (d) use the
+    runs of (a)."""
     print(f"blas: {blas_threads()} in this process (the runs below: as specs.execute runs "
           f"them); load average {os.getloadavg()[0]:.1f} at the start\n")
+    wanted = set(size.sections)
     with tempfile.TemporaryDirectory() as tmp:
-        specs = plan_specs(size, tmp)
-        algorithms = list(dict.fromkeys(s["algorithm"] for s in specs))
-        ours = [a for a in algorithms if a != "pycma"]
-        timed = wall_against_cost(size, [s for s in specs if s["algorithm"] in ours])
-        native_against_pycma(timed, [s for s in specs if s["algorithm"] == "pycma"])
-        cold_and_warm(size.sweep)
-        store_time(timed, Path(tmp) / "store")
+        timed: list[Timed] = []
+        if wanted & set("abd"):
+            specs = plan_specs(size, tmp, native="b" in wanted)
+            algorithms = list(dict.fromkeys(s["algorithm"] for s in specs))
+            ours = [a for a in algorithms if a != "pycma"]
+            timed = wall_against_cost(size, [s for s in specs if s["algorithm"] in ours])
+        if "b" in wanted:
+            native_against_pycma(timed, [s for s in specs if s["algorithm"] == "pycma"])
+        if "c" in wanted:
+            cold_and_warm(size.sweep)
+        if "d" in wanted:
+            store_time(timed, Path(tmp) / "store")
     print(f"load average {os.getloadavg()[0]:.1f} at the end")
 
 
 # ---- planning ------------------------------------------------------------------------------
 
 
-def plan_specs(size: SuiteSize, results_dir: str) -> list[dict]:
-    """The runs of (a) and (b), planned as ``uavbench sweep`` plans them (its first variant),
-    pycma's runs added where pycma is installed."""
+def plan_specs(size: SuiteSize, results_dir: str, native: bool = True) -> list[dict]:
+    """The runs of (a) and (b), planned as ``uavbench sweep`` plans them (its first variant);
+    with ``native`` (section (b)) cmaes's runs, and pycma's where pycma is installed, added."""
     from uavbench.experiments.multirun import plan
 
     overrides = [f"experiment={size.experiment}", "n_jobs=1", f"results_dir={results_dir}",
@@ -113,9 +126,9 @@ def plan_specs(size: SuiteSize, results_dir: str) -> list[dict]:
     if size.evaluations is not None:
         overrides += ["budget.iterations=null", f"budget.evaluations={size.evaluations}"]
     algorithms = list(size.algorithms) or experiment_algorithms(size.experiment)
-    if "cmaes" not in algorithms:
+    if native and "cmaes" not in algorithms:
         algorithms.insert(0, "cmaes")
-    if "pycma" not in algorithms and pycma():
+    if native and "pycma" not in algorithms and pycma():
         algorithms.append("pycma")
     specs = plan(overrides + [f"sweep.algorithms=[{','.join(algorithms)}]"])[2]
     first = specs[0]["variant"]

@@ -45,7 +45,8 @@ def test_iteration_swarms_split_the_counted_rows_by_iteration():
 def test_suite_options_are_refused_in_one_line(capsys):
     from uavbench.experiments.bench.protocol import main
 
-    for argv in (["--suite", "--suite-instances", "7"], ["--suite", "--suite-seeds", "0"]):
+    for argv in (["--suite", "--suite-instances", "7"], ["--suite", "--suite-seeds", "0"],
+                 ["--suite", "--suite-sections", "ax"]):
         with pytest.raises(SystemExit) as stop:
             main(argv)
         assert stop.value.code == 2
@@ -72,3 +73,18 @@ def test_bench_suite_prints_its_four_sections_at_a_tiny_size(tmp_path):
     assert "  PSO " in text and "  CMA-ES " in text and "DIFFERENT" not in text
     assert "cold / warm: x" in text and "write_run (curve.parquet" in text
     assert "specs.execute beyond the run" in text
+
+
+def test_bench_suite_prints_only_the_sections_asked(tmp_path):
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "uavbench.experiments.bench", "--suite",
+            "--suite-instances", "1", "--suite-seeds", "1", "--suite-evaluations", "200",
+            "--suite-algorithms", "pso", "--suite-sections", "a"]
+    out = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "(a) run wall against its evaluations' cost alone" in out.stdout
+    assert "  PSO " in out.stdout and "  CMA-ES " not in out.stdout
+    for heading in ("(b) the native", "(c) cold and warm", "(d) the store's"):
+        assert heading not in out.stdout
