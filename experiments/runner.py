@@ -354,7 +354,7 @@ class Guard:
                                   f"{iteration} began, and state.iteration has not advanced")
             if self.evaluations is not None and used + rows > self.evaluations + self.first:
                 raise _BudgetStop
-        if (X >= self.lower).all() and (X <= self.upper).all():  # NaN fails both
+        if in_box(X, self.lower, self.upper):
             return X
         return self._outside(X, call)
 
@@ -417,6 +417,23 @@ class Guard:
         return x, f
 
 
+def in_box(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """``(X >= lower).all() and (X <= upper).all()`` (NaN fails both), compiled for C-ordered
+    float64 populations where kernels are on (``numerics.box.inside``, one pass)."""
+    if X.dtype == np.float64 and X.flags.c_contiguous and _compiled_box():
+        from uavbench.numerics.box import inside
+
+        return inside(X, lower, upper)
+    return bool((X >= lower).all() and (X <= upper).all())
+
+
+@functools.cache
+def _compiled_box() -> bool:
+    from uavbench.numerics import kernels_enabled
+
+    return kernels_enabled()
+
+
 @functools.cache
 def _memory() -> int:
     return physical_memory()
@@ -468,7 +485,7 @@ def start(algorithm: Algorithm, params: Any, problem: Problem, rng: np.random.Ge
 def check_bounds(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """The problem's box as two float64 (dim,) arrays, lower <= upper, finite."""
     name = getattr(problem, "name", type(problem).__name__)
-    lower, upper = (np.asarray(b, dtype=np.float64) for b in problem.bounds)
+    lower, upper = (np.ascontiguousarray(b, dtype=np.float64) for b in problem.bounds)
     dim = int(problem.dim)
     if lower.shape != (dim,) or upper.shape != (dim,):
         raise ValueError(f"problem {name!r}: bounds have shapes {lower.shape} and {upper.shape}, "

@@ -274,3 +274,20 @@ def test_a_wall_limit_that_is_not_reached_changes_no_number():
 def test_a_run_result_of_the_old_fields_still_builds():
     result = RunResult(np.zeros(2), 1.0, 10, 0, 1, 0.1, {"iteration": np.arange(2)})
     assert (result.stopped, result.clipped, result.redraws) == (None, 0, 0)
+
+
+def test_the_compiled_box_test_gives_numpys_verdict():
+    from uavbench.numerics.box import inside
+
+    rng = np.random.default_rng(5)
+    lower, upper = np.full(7, -1.0), np.full(7, 2.0)
+    for trial in range(300):
+        X = rng.uniform(-1.2, 2.2, size=(int(rng.integers(1, 9)), 7))
+        if trial % 3 == 0:  # mostly inside, a few on the bounds, NaN, inf, -0.0
+            X = np.clip(X, -1.0, 2.0)
+            X[rng.random(X.shape) < 0.05] = rng.choice([np.nan, np.inf, -np.inf, -1.0, 2.0,
+                                                        -0.0])
+        expected = bool((X >= lower).all() and (X <= upper).all())
+        assert inside(X, lower, upper) is expected
+        assert runner.in_box(X, lower, upper) is expected
+        assert runner.in_box(np.asfortranarray(X), lower, upper) is expected  # numpy's path
