@@ -202,6 +202,7 @@ class State(StateBase):
     eigen_generation: int = 0          # the generation of the last eigendecomposition
     condition: float = 1.0             # the condition number of C then
     best_costs: np.ndarray             # the best cost of each of the last `history` generations
+                                       # (a ring: generation g in slot g mod history)
     equal_costs: np.ndarray            # whether its best and kth best were equal, per generation
     restarts: int = 0                  # IPOP restarts so far
     told: int = 0                      # rows told so far (IPOP's share of max_evaluations)
@@ -260,6 +261,8 @@ def repair(U: np.ndarray, Y: np.ndarray, mean: np.ndarray, sigma: float, B: np.n
     """Project the rows of U outside the unit box onto it; their steps y = (u - m) / sigma
     shortened to a Mahalanobis length ||C^(-1/2) y|| <= injection_bound(n), and u = m +
     sigma y again (on the segment from m to the projection: inside the box)."""
+    if U.min() >= 0.0 and U.max() <= 1.0:  # every sample inside (NaN is not): none to repair
+        return U, Y
     projected = np.clip(U, 0.0, 1.0)
     moved = np.flatnonzero((projected != U).any(axis=1))
     if moved.size == 0:
@@ -288,9 +291,13 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
     if ranked[0] < state.best_f or not state.initialised:
         changes.update(best_x=np.array(X[order[0]], dtype=np.float64), best_f=float(ranked[0]))
     changes.update(update(s, state, state.pending[order]))
-    # the windows of the stop criteria: the best cost, best == kth best, per generation
-    changes["best_costs"] = np.append(state.best_costs[1:], ranked[0])
-    changes["equal_costs"] = np.append(state.equal_costs[1:], ranked[0] == ranked[s.kth - 1])
+    # the windows of the stop criteria (rings: slot g mod history): the best cost, and
+    # whether it equals the kth best, of each of the last `history` generations
+    slot = state.generation % s.history
+    changes["best_costs"] = state.best_costs.copy()
+    changes["best_costs"][slot] = ranked[0]
+    changes["equal_costs"] = state.equal_costs.copy()
+    changes["equal_costs"][slot] = ranked[0] == ranked[s.kth - 1]
     # flat fitness: sigma up by exp(0.2 + c_sigma / d_sigma), not above sigma0 (Appendix C)
     if ranked[0] == ranked[int(math.ceil(FLAT_FRACTION * s.lam)) - 1]:
         changes["sigma"] = min(changes["sigma"] * math.exp(0.2 + s.c_sigma / s.d_sigma),
@@ -353,7 +360,8 @@ def decompose(C: np.ndarray) -> dict:
     """C = B D^2 B^T (eigh of its lower triangle), eigenvalues floored at 1e-300 and at
     max / 1e20 (a C made numerically singular still samples), and what sampling needs."""
     values, B = np.linalg.eigh(C)
-    top = float(values[-1]) if np.isfinite(values[-1]) and values[-1] > 0 else 1.0
+    top = float(values[-1])
+    top = top if math.isfinite(top) and top > 0 else 1.0
     values = np.maximum(values, max(top * 1e-20, 1e-300))
     D = np.sqrt(values)
     return {"B": B, "D": D, "BD": B * D, "condition": float(values[-1] / values[0])}
@@ -374,7 +382,7 @@ def stop_criterion(params: Params, state: State, ranked: np.ndarray) -> str:
     if state.condition > params.max_condition:
         return "condition"
     i = g % s.n  # one principal axis a generation, in turn
-    if np.array_equal(mean, mean + (0.1 * sigma * state.D[i]) * state.B[:, i]):
+    if (mean + (0.1 * sigma * state.D[i]) * state.B[:, i] == mean).all():
         return "noeffectaxis"
     if (mean == mean + 0.2 * spread).any():
         return "noeffectcoord"
