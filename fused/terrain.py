@@ -33,7 +33,7 @@ from numba import njit
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
 from uavbench.problems.terrain import kernel as cost_kernel
-from uavbench.problems.terrain.kernel import block_scratch, price_blocks
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks, rows_finite
 
 HERE = Path(__file__).resolve()
 
@@ -196,68 +196,131 @@ def pso_iterations(params, state, rng: np.random.Generator, problem, iterations:
 
 
 @njit(cache=CACHE)
-def _de_generation(X, J, donors, scale, cross, lower, upper, strict, best_f, best_x, kernel,
-                   costs):
-    """One generation of DE/rand/1/bin with in-place replacement, target by target, in
-    place: the mutant of eq. (D1) clipped to the box, the binomial crossover, the trial
-    priced at once and selected (strict "<" or "<="), donors read as the sequential loop
-    leaves them. Returns (best_f, finite); ``best_x`` follows the best trial."""
+def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
+    """One generation's randoms into donors (N, 3), scale (N, D) and cross (N, D), drawn
+    as ``de.draw_generation`` draws them: the donors of ``de.distinct_others`` (three
+    ``integers`` draws over the swarm, each value shifted past the indices already taken
+    in ascending order), then beta = beta_min + (beta_max - beta_min) U[0, 1), then the
+    binomial mask U[0, 1) <= CR with j_rand forced (``de.binomial_mask``)."""
+    n, dim = scale.shape
+    taken = np.empty(4, dtype=np.int64)
+    for j in range(3):  # donor j from the n - 1 - j candidates left
+        r = rng.integers(0, n - 1 - j, size=n)
+        for i in range(n):
+            # the indices taken so far (i, then donors 0..j-1), in ascending order
+            taken[0] = i
+            for k in range(j):  # insertion into the ascending list
+                v, h = donors[i, k], k + 1
+                while h > 0 and taken[h - 1] > v:
+                    taken[h] = taken[h - 1]
+                    h -= 1
+                taken[h] = v
+            v = r[i]
+            for k in range(j + 1):  # each skip may expose the next
+                if v >= taken[k]:
+                    v += 1
+            donors[i, j] = v
+    # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
+    R = rng.random((n, dim))
+    for i in range(n):
+        for d in range(dim):
+            scale[i, d] = scale_min + scale_range * R[i, d]
+    # binomial crossover: U[0, 1) <= CR, and j_rand
+    R = rng.random((n, dim))
+    for i in range(n):
+        for d in range(dim):
+            cross[i, d] = R[i, d] <= rate
+    forced = rng.integers(0, dim, size=n)
+    for i in range(n):
+        cross[i, forced[i]] = True
+
+
+@njit(cache=CACHE)
+def _group_end(donors, start):
+    """``de.exact_group_end``: the first target after ``start`` with a donor among the
+    targets start .. itself - 1, else N; at most ``BLOCK`` targets (one priced block)."""
+    n = donors.shape[0]
+    for i in range(start + 1, min(n, start + BLOCK)):
+        for k in range(3):
+            if start <= donors[i, k] < i:
+                return i
+    return min(n, start + BLOCK)
+
+
+@njit(cache=CACHE)
+def _de_run(X, J, best_x, best_f, scale_min, scale_range, rate, strict, lower, upper, rng,
+            iterations, kernel):
+    """``iterations`` generations of DE/rand/1/bin with in-place replacement, in place:
+    (done, finite, best_f, costs, bests).
+
+    Each generation's randoms first (``_de_draws``), then the targets in exact groups
+    (``de.exact_group_end``: no trial of a group reads a target of the same group, so its
+    trials are what the target-by-target loop builds): the group's mutants of eq. (D1)
+    clipped to the box and crossed with their targets, priced as one block, then selected
+    in order (strict "<" or "<=") with the best so far (strict "<"). Nothing is priced twice
+    and nothing is discarded."""
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     n, dim = X.shape
     x, y, z, out, work = block_scratch(dim)
-    U = np.empty((1, dim))
-    for i in range(n):
-        a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
-        finite = True
-        for d in range(dim):
-            # mutation y = x_a + beta o (x_b - x_c), clipped to the box; binomial crossover
-            m = _clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
-            U[0, d] = m if cross[i, d] else X[i, d]
-            finite = finite and np.isfinite(U[0, d])
-        if not finite:
-            return best_f, False
-        price_blocks(U, costs[i:i + 1], x, y, z, out, work, spherical, start, end, ncols,
-                     nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-        f = costs[i]
-        # greedy selection in place; the best so far (strict "<")
-        if f < J[i] if strict else f <= J[i]:
-            X[i, :] = U[0, :]
-            J[i] = f
-        if f < best_f:
-            best_f = f
-            best_x[:] = U[0, :]
-    return best_f, True
+    donors = np.empty((n, 3), dtype=np.int64)
+    scale, cross = np.empty((n, dim)), np.empty((n, dim), dtype=np.bool_)
+    U = np.empty((BLOCK, dim))
+    costs, bests = np.empty((iterations, n)), np.empty(iterations)
+    for t in range(iterations):
+        _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate)
+        first = 0
+        while first < n:
+            stop = _group_end(donors, first)
+            m = stop - first
+            for g in range(m):
+                i = first + g
+                a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
+                for d in range(dim):
+                    # mutation y = x_a + beta o (x_b - x_c), clipped; binomial crossover
+                    v = _clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+                    U[g, d] = v if cross[i, d] else X[i, d]
+            if not rows_finite(U, 0, m):  # the problem refuses a non-finite trial
+                return t, False, best_f, costs[:t], bests[:t]
+            f = costs[t, first:stop]
+            price_blocks(U[:m], f, x, y, z, out, work, spherical, start, end, ncols, nrows,
+                         zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+            for g in range(m):
+                i = first + g
+                # greedy selection in place; the best so far (strict "<")
+                if f[g] < J[i] if strict else f[g] <= J[i]:
+                    X[i, :] = U[g, :]
+                    J[i] = f[g]
+                if f[g] < best_f:
+                    best_f = f[g]
+                    best_x[:] = U[g, :]
+            first = stop
+        bests[t] = best_f
+    return iterations, True, best_f, costs, bests
 
 
 def de_iterations(params, state, rng: np.random.Generator, problem, iterations: int | None,
                   evaluations: int | None) -> Iterations | None:
     """The fused loop of DE's in-place replacement (``algorithms/de.py``) on a terrain
-    problem: each generation's randoms drawn by ``de.draw_generation`` itself (numpy), then
-    the targets in turn, each trial priced once (nothing discarded). None for the
+    problem: each generation's randoms drawn as ``de.draw_generation`` draws them, then
+    the targets in exact groups, each trial priced once (nothing discarded). None for the
     generational reading, mid-generation, before the first ``tell`` or with the numpy cost."""
-    from uavbench.algorithms.de import draw_generation
-
-    n, dim = state.X.shape
+    n = state.X.shape[0]
     count = iterations_left(iterations, evaluations, n)
     if params.replacement != "in_place" or not state.initialised or state.cursor != 0 or \
             count < 1 or problem.row_kernel() is None:  # numpy backend, or a plug-in encoding
         return None
     kernel = problem.row_kernel()[1]
     X, J = np.array(state.X, dtype=np.float64, order="C"), np.array(state.fitness, dtype=np.float64)
-    best_x, best_f = np.array(state.best_x, dtype=np.float64), float(state.best_f)
-    lower, upper = np.ascontiguousarray(state.lower), np.ascontiguousarray(state.upper)
-    costs, bests = np.empty((count, n)), np.empty(count)
-    for t in range(count):
-        donors, scale, cross = draw_generation(params, n, dim, rng)
-        best_f, finite = _de_generation(X, J, np.ascontiguousarray(donors, dtype=np.int64),
-                                        np.ascontiguousarray(scale), np.ascontiguousarray(cross),
-                                        lower, upper, params.selection == "strict", best_f,
-                                        best_x, kernel, costs[t])
-        if not finite:
-            raise ValueError(f"problem {problem.name!r}: X holds non-finite values (NaN or inf)")
-        bests[t] = best_f
+    best_x = np.array(state.best_x, dtype=np.float64)
+    done, finite, best_f, costs, bests = _de_run(
+        X, J, best_x, float(state.best_f), float(params.scale_min),
+        float(params.scale_max - params.scale_min), float(params.crossover_rate),
+        params.selection == "strict", np.ascontiguousarray(state.lower),
+        np.ascontiguousarray(state.upper), rng, count, kernel)
+    if not finite:
+        raise ValueError(f"problem {problem.name!r}: X holds non-finite values (NaN or inf)")
     state = evolve(state, X=X, fitness=J, best_x=best_x, best_f=float(best_f),
-                   iteration=state.iteration + count, cursor=0, donors=None, scale=None,
+                   iteration=state.iteration + done, cursor=0, donors=None, scale=None,
                    cross=None, pending=None)
-    return state, costs.reshape(-1), np.full(count, n, dtype=np.int64), bests
+    return state, costs.reshape(-1), np.full(done, n, dtype=np.int64), bests
