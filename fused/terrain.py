@@ -33,7 +33,14 @@ from numba import njit
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
 from uavbench.problems.terrain import kernel as cost_kernel
-from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks, rows_finite
+from uavbench.problems.terrain.kernel import (
+    BLOCK,
+    block_scratch,
+    decode_rows,
+    price_blocks,
+    price_until,
+    rows_finite,
+)
 
 HERE = Path(__file__).resolve()
 
@@ -132,33 +139,66 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
 
 
 @njit(cache=CACHE)
+def _price_until(X, x, y, z, out, work, stop_below, kernel):
+    """The rows X (m <= BLOCK, D) decoded and priced in order into out (m, 5) up to the
+    first that costs less than ``stop_below`` (``kernel.price_until``): its index, else m.
+    One compiled function (the cost kernels inlined once), called by the asynchronous loop."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    decode_rows(X, x, y, z, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y)
+    return price_until(x, y, z, out, work, 0, stop_below, variant, H, threats, zmin, zmax, cp)
+
+
+@njit(cache=CACHE)
 def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower, upper,
                mirror, rng, iterations, kernel):
     """``iterations`` asynchronous iterations in place: (done, finite, best_f, w, costs,
-    bests); ``attractor`` is the global best X_G throughout."""
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
+    bests); ``attractor`` is the global best X_G throughout.
+
+    Particle i moves with the best left by particles 0..i-1 and is priced before i + 1
+    moves. A move reads only the particle's own rows and the attractor, so the particles
+    from i are moved together with the present attractor, a block at a time, and priced in
+    order up to the first that beats the global best (``_price_until``): the particles up
+    to and including it are what the particle-by-particle loop gives, and those after it
+    get their pre-move X and V back and move again, from the next block, with the new
+    attractor. Every particle is priced once."""
     n, dim = X.shape
     x, y, z, out, work = block_scratch(dim)
+    X0, V0 = np.empty((BLOCK, dim)), np.empty((BLOCK, dim))
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
     for t in range(iterations):
         # this iteration's randoms, R1 then R2 (eq. 15), drawn once before the turns
         R = rng.random((2, n, dim))
-        for i in range(n):  # the particles' turns, in order
-            if not _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
-                         mirror, i):
-                return t, False, best_f, w, costs[:t], bests[:t]
-            price_blocks(X[i:i + 1], costs[t, i:i + 1], x, y, z, out, work, spherical, start,
-                         end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin,
-                         zmax, cp)
-            f = costs[t, i]
-            # personal best, eq. (19); then the global best, both strict "<"
-            if f < Jp[i]:
-                Jp[i] = f
-                Xp[i, :] = X[i, :]
-            if f < best_f:
-                best_f = f
-                attractor[:] = Xp[i, :]
+        first = 0
+        while first < n:  # the particles' turns, in order, a block at a time
+            m = min(BLOCK, n - first)
+            for g in range(m):  # the block's moves with the present attractor
+                i = first + g
+                X0[g, :], V0[g, :] = X[i, :], V[i, :]
+                if not _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
+                             mirror, i):
+                    if g == 0:  # the problem refuses a non-finite candidate
+                        return t, False, best_f, w, costs[:t], bests[:t]
+                    X[i, :], V[i, :] = X0[g, :], V0[g, :]
+                    m = g  # priced from the next block, with its own attractor
+                    break
+            stop = _price_until(X[first:first + m], x[:m], y[:m], z[:m], out[:m], work,
+                                best_f, kernel)
+            kept = min(stop + 1, m)
+            for g in range(kept):
+                i = first + g
+                f = out[g, 0]
+                costs[t, i] = f
+                # personal best, eq. (19); then the global best, both strict "<"
+                if f < Jp[i]:
+                    Jp[i] = f
+                    Xp[i, :] = X[i, :]
+                if f < best_f:
+                    best_f = f
+                    attractor[:] = Xp[i, :]
+            for g in range(kept, m):  # moved with the old attractor: undone
+                X[first + g, :], V[first + g, :] = X0[g, :], V0[g, :]
+            first += kept
         bests[t] = best_f
         # inertia damping once per iteration
         w = w * damping
