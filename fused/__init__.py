@@ -38,6 +38,7 @@ FUSED: dict[tuple[str, str], Loop | str] = {
     ("pso", "terrain"): "uavbench.fused.terrain:pso_iterations",
     ("spso", "terrain"): "uavbench.fused.terrain:pso_iterations",
     ("de", "terrain"): "uavbench.fused.terrain:de_iterations",
+    ("acvdepso", "terrain"): "uavbench.fused.terrain_acvdepso:acvdepso_iterations",
 }
 
 

@@ -43,24 +43,28 @@ from uavbench.problems.terrain.kernel import (
 )
 
 HERE = Path(__file__).resolve()
+LINKED = (HERE, Path(cost_kernel.__file__).resolve())  # the sources this file's loops link
 
 
-def sources_digest() -> str:
-    """sha256 of this file's source and of the cost kernel's it links."""
+def sources_digest(sources: tuple[Path, ...] = LINKED) -> str:
+    """sha256 of the sources a file's loops link: by default this file's and the cost
+    kernel's."""
     total = hashlib.sha256()
-    for path in (HERE, Path(cost_kernel.__file__).resolve()):
+    for path in sources:
         total.update(hashlib.sha256(path.read_bytes()).digest())
     return total.hexdigest()
 
 
-def cache_is_fresh(stamp: Path | None = None, source: Path = HERE) -> bool:
+def cache_is_fresh(stamp: Path | None = None, source: Path = HERE,
+                   sources: tuple[Path, ...] = LINKED) -> bool:
     """Whether the loops may use numba's cache: True once this file's cache is known to
     be compiled against the present sources. A new digest is recorded in ``stamp`` (beside
     numba's in-tree cache) after this file's mtime is moved on, so that numba recompiles
     it; False where either cannot be written (the loops then compile in each process).
-    ``source`` is the file whose mtime is moved on: this one (a test passes another)."""
+    ``source`` is the file whose mtime is moved on: this one (a test passes another), and
+    ``sources`` those its compiled functions link (``linked_cache``)."""
     stamp = stamp or HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256"
-    digest = sources_digest()
+    digest = sources_digest(sources)
     try:
         if stamp.is_file() and stamp.read_text().strip() == digest:
             return True
@@ -74,18 +78,27 @@ def cache_is_fresh(stamp: Path | None = None, source: Path = HERE) -> bool:
         return False
 
 
+def linked_cache(module_file: str) -> bool:
+    """``cache_is_fresh`` for another fused module whose loops call this file's compiled
+    helpers and the cost kernel: its own stamp, its mtime moved on when any of the three
+    sources changes."""
+    source = Path(module_file).resolve()
+    return cache_is_fresh(source.parent / "__pycache__" / f"{source.stem}.sources.sha256",
+                          source, (source, *LINKED))
+
+
 CACHE = cache_is_fresh()
 
 
 @njit(cache=CACHE)
-def _clip(x, lo, hi):
+def clip_one(x, lo, hi):
     """np.minimum(np.maximum(x, lo), hi) for one float: NaN propagates, a tie keeps the bound."""
     y = x if (x != x) | (lo < x) else lo
     return y if (y != y) | (y < hi) else hi
 
 
 @njit(cache=CACHE)
-def _move(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i):
+def move_particle(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i):
     """Particle i's move in place, eqs. (15)-(18); False if a coordinate is not finite."""
     finite = True
     for d in range(X.shape[1]):
@@ -93,12 +106,12 @@ def _move(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i)
         # velocity update, eq. (15): ((w v + (c1 r1)(xp - x)) + (c2 r2)(g - x))
         v = w * V[i, d] + (c1 * R1[i, d]) * (Xp[i, d] - xi) + (c2 * R2[i, d]) * (attractor[d] - xi)
         # velocity clamp, eq. (16)
-        v = _clip(v, -vmax[d], vmax[d])
+        v = clip_one(v, -vmax[d], vmax[d])
         # position update, eq. (17); bounds, eq. (18) ("mirror": negate v when outside)
         xn = xi + v
         if mirror and (xn < lower[d] or xn > upper[d]):
             v = -v
-        xn = _clip(xn, lower[d], upper[d])
+        xn = clip_one(xn, lower[d], upper[d])
         V[i, d], X[i, d] = v, xn
         finite = finite and np.isfinite(xn)
     return finite
@@ -118,7 +131,7 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
         R = rng.random((2, n, dim))
         finite = True
         for i in range(n):
-            finite = _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
+            finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
                            mirror, i) and finite
         if not finite:  # the problem refuses a non-finite candidate before pricing any
             return t, False, w, costs[:t], bests[:t]
@@ -175,7 +188,7 @@ def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower,
             for g in range(m):  # the block's moves with the present attractor
                 i = first + g
                 X0[g, :], V0[g, :] = X[i, :], V[i, :]
-                if not _move(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
+                if not move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
                              mirror, i):
                     if g == 0:  # the problem refuses a non-finite candidate
                         return t, False, best_f, w, costs[:t], bests[:t]
@@ -236,13 +249,10 @@ def pso_iterations(params, state, rng: np.random.Generator, problem, iterations:
 
 
 @njit(cache=CACHE)
-def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
-    """One generation's randoms into donors (N, 3), scale (N, D) and cross (N, D), drawn
-    as ``de.draw_generation`` draws them: the donors of ``de.distinct_others`` (three
-    ``integers`` draws over the swarm, each value shifted past the indices already taken
-    in ascending order), then beta = beta_min + (beta_max - beta_min) U[0, 1), then the
-    binomial mask U[0, 1) <= CR with j_rand forced (``de.binomial_mask``)."""
-    n, dim = scale.shape
+def distinct_donors(rng, donors):
+    """``de.distinct_others(rng, n, 3)`` into donors (N, 3): three ``integers`` draws over
+    the swarm, each value shifted past the indices already taken in ascending order."""
+    n = donors.shape[0]
     taken = np.empty(4, dtype=np.int64)
     for j in range(3):  # donor j from the n - 1 - j candidates left
         r = rng.integers(0, n - 1 - j, size=n)
@@ -260,12 +270,13 @@ def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
                 if v >= taken[k]:
                     v += 1
             donors[i, j] = v
-    # scale vector beta ~ U(beta_min, beta_max)^D per mutant (YPEA107)
-    R = rng.random((n, dim))
-    for i in range(n):
-        for d in range(dim):
-            scale[i, d] = scale_min + scale_range * R[i, d]
-    # binomial crossover: U[0, 1) <= CR, and j_rand
+
+
+@njit(cache=CACHE)
+def binomial_mask(rng, cross, rate):
+    """``de.binomial_mask(rng, N, D, rate)`` into cross (N, D): U[0, 1) <= CR, then j_rand
+    forced (docs/fidelity.md §D1)."""
+    n, dim = cross.shape
     R = rng.random((n, dim))
     for i in range(n):
         for d in range(dim):
@@ -273,6 +284,20 @@ def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
     forced = rng.integers(0, dim, size=n)
     for i in range(n):
         cross[i, forced[i]] = True
+
+
+@njit(cache=CACHE)
+def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
+    """One generation's randoms into donors (N, 3), scale (N, D) and cross (N, D), drawn
+    as ``de.draw_generation`` draws them: the donors, then beta = beta_min + (beta_max -
+    beta_min) U[0, 1) (YPEA107), then the binomial mask."""
+    n, dim = scale.shape
+    distinct_donors(rng, donors)
+    R = rng.random((n, dim))
+    for i in range(n):
+        for d in range(dim):
+            scale[i, d] = scale_min + scale_range * R[i, d]
+    binomial_mask(rng, cross, rate)
 
 
 @njit(cache=CACHE)
@@ -318,7 +343,7 @@ def _de_run(X, J, best_x, best_f, scale_min, scale_range, rate, strict, lower, u
                 a, b, c = donors[i, 0], donors[i, 1], donors[i, 2]
                 for d in range(dim):
                     # mutation y = x_a + beta o (x_b - x_c), clipped; binomial crossover
-                    v = _clip(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
+                    v = clip_one(X[a, d] + scale[i, d] * (X[b, d] - X[c, d]), lower[d], upper[d])
                     U[g, d] = v if cross[i, d] else X[i, d]
             if not rows_finite(U, 0, m):  # the problem refuses a non-finite trial
                 return t, False, best_f, costs[:t], bests[:t]

@@ -18,7 +18,8 @@ pytestmark = pytest.mark.kernels
 ENTRIES = sorted({algorithm for algorithm, kind in FUSED if kind == "terrain"})
 READINGS = {"pso": ({}, {"gbest_update": "asynchronous", "boundary": "mirror"}),
             "spso": ({}, {"gbest_update": "synchronous", "boundary": "clip"}),
-            "de": ({}, {"selection": "non_strict"})}
+            "de": ({}, {"selection": "non_strict"}),
+            "acvdepso": ({}, {"boundary": "mirror", "de_crossover": 0.3, "cauchy_scale": 2.0})}
 CASES = [(key, encoding, cost, fields) for key in ENTRIES
          for encoding in ("cartesian", "spherical") for cost in ("spso", "paper")
          for fields in READINGS[key]]
