@@ -39,6 +39,7 @@ FUSED: dict[tuple[str, str], Loop | str] = {
     ("spso", "terrain"): "uavbench.fused.terrain:pso_iterations",
     ("de", "terrain"): "uavbench.fused.terrain:de_iterations",
     ("acvdepso", "terrain"): "uavbench.fused.terrain_acvdepso:acvdepso_iterations",
+    ("ga", "terrain"): "uavbench.fused.terrain_ga:ga_iterations",
 }
 
 

@@ -19,7 +19,8 @@ ENTRIES = sorted({algorithm for algorithm, kind in FUSED if kind == "terrain"})
 READINGS = {"pso": ({}, {"gbest_update": "asynchronous", "boundary": "mirror"}),
             "spso": ({}, {"gbest_update": "synchronous", "boundary": "clip"}),
             "de": ({}, {"selection": "non_strict"}),
-            "acvdepso": ({}, {"boundary": "mirror", "de_crossover": 0.3, "cauchy_scale": 2.0})}
+            "acvdepso": ({}, {"boundary": "mirror", "de_crossover": 0.3, "cauchy_scale": 2.0}),
+            "ga": ({}, {"selection": "random", "mutation_rate": 0.25, "extra_range": 0.1})}
 CASES = [(key, encoding, cost, fields) for key in ENTRIES
          for encoding in ("cartesian", "spherical") for cost in ("spso", "paper")
          for fields in READINGS[key]]
