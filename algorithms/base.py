@@ -30,7 +30,9 @@ shared ``best``) and ``initialised`` (False until the first population has been 
 The initial population is drawn once per ``init``; redrawing it until a candidate is
 feasible is the runner's one mechanism (``initialisation.max_redraws``).
 
-Every optimizer here is plain numpy over the whole population: the readable reference.
+Every optimizer here is plain numpy over the whole population: the readable reference. The
+PSO family's array work also runs compiled where kernels are on (``swarm_kernels``), giving
+the numpy lines' numbers.
 An algorithm never imports a problem (tests/test_layout.py checks it).
 """
 
@@ -38,9 +40,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from types import ModuleType
 from typing import Any
 
 import numpy as np
+
+from uavbench.numerics import draws_agree, kernels_enabled
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -153,6 +158,18 @@ def improve_personal_best(Xp: np.ndarray, Jp: np.ndarray, X: np.ndarray,
     """Eq. (19): replace a personal best only on strict improvement, L_J = (J_X < J_p)."""
     mask = J < Jp
     return np.where(mask[:, None], X, Xp), np.where(mask, J, Jp)
+
+
+def swarm_kernels(draws: bool = False) -> ModuleType | None:
+    """``algorithms.swarm_kernel`` (the PSO family's array work compiled, the same numbers)
+    unless ``UAVBENCH_KERNELS`` is off or, for kernels that draw (``draws``), numba's draws
+    are not numpy's here (``draws_agree``); None then (numpy's lines run). numba loads on
+    the first call that finds kernels on."""
+    if not kernels_enabled() or (draws and not draws_agree()):
+        return None
+    from uavbench.algorithms import swarm_kernel
+
+    return swarm_kernel
 
 
 def as_bounds(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from uavbench.algorithms.base import swarm_kernels
+
 
 def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
                      iterations: int = 25, start: np.ndarray | None = None,
@@ -19,9 +21,23 @@ def geometric_median(points: np.ndarray, weights: np.ndarray | None = None,
     the iteration starts at the weighted centroid. When the estimate coincides with a point
     (distance <= ``tol``), eq. (14)'s second branch applies: that point is returned, since
     every point is a fixed point of the iteration. ``tol`` defaults to 1e-12 times the
-    points' spread (docs/fidelity.md §F2).
+    points' spread (docs/fidelity.md §F2). Compiled where kernels are on, the same numbers.
     """
     P, eta, tol = _checked(points, weights, iterations, tol)
+    kernel = swarm_kernels()
+    if kernel is not None and (start is None or np.shape(start) == (P.shape[1],)) \
+            and kernel.weiszfeld_agrees(weiszfeld_numpy):
+        # the same steps compiled (``swarm_kernel.weiszfeld``: numpy's sums, in its order)
+        F = np.zeros(P.shape[1]) if start is None else np.asarray(start, dtype=np.float64)
+        return kernel.weiszfeld(np.ascontiguousarray(P), np.ascontiguousarray(eta),
+                                np.ascontiguousarray(F), start is None, int(iterations),
+                                float(tol))
+    return weiszfeld_numpy(P, eta, iterations, start, tol)
+
+
+def weiszfeld_numpy(P: np.ndarray, eta: np.ndarray, iterations: int, start: np.ndarray | None,
+                    tol: float) -> np.ndarray:
+    """``geometric_median``'s numpy path on checked (p, D) points and (p,) weights."""
     # F_1: the weighted centroid, the standard Weiszfeld start (docs/fidelity.md §F1)
     F = weighted_rows(eta, P) / eta.sum() if start is None else \
         np.asarray(start, dtype=np.float64).copy()

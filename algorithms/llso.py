@@ -29,6 +29,7 @@ from uavbench.algorithms.base import (
     evolve,
     first_best,
     stable_order,
+    swarm_kernels,
     uniform_in_box,
 )
 from uavbench.checks import check_bool, check_positive_int, check_range
@@ -108,10 +109,17 @@ def learn(params: Params, state: State, order: np.ndarray, nl: int,
     # every exemplar comes from a higher level's start-of-generation position, so the
     # blocks' order cannot change the result
     members = order[size:]
+    kernel = swarm_kernels(draws=True)
+    if kernel is not None:  # the draws and the update below, compiled: the same numbers
+        V, x = state.V.copy(), np.empty((members.shape[0], state.X.shape[1]))
+        kernel.level_learn_into(state.X, V, order, size, nl, float(w), float(params.phi),
+                                state.lower, state.upper, rng, x)
+        return members, V, x
     levels = np.minimum(np.arange(size, order.shape[0]) // size, nl - 1) + 1
     k1, k2 = exemplar_ranks(levels, members.shape[0], size, rng)
+    # r1, r2, r3 ~ U[0, 1)^(m x D) in one call: the numbers of three calls in turn
+    R1, R2, R3 = rng.random((3, members.shape[0], state.X.shape[1]))
     x, v = state.X[members], state.V[members]
-    R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
     # v <- r1 o v + r2 o (x_k1 - x) + phi r3 o (x_k2 - x); x <- x + v; clip (docs/fidelity.md §L2)
     v = w * R1 * v + R2 * (state.X[order[k1]] - x) + params.phi * R3 * (state.X[order[k2]] - x)
     V = state.V.copy()

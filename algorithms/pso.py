@@ -33,6 +33,7 @@ from uavbench.algorithms.base import (
     evolve,
     first_best,
     improve_personal_best,
+    swarm_kernels,
     uniform_in_box,
 )
 from uavbench.checks import check_choice, check_positive_int, check_range
@@ -130,8 +131,14 @@ def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> St
 
 def move(params: Params, state: State, R1: np.ndarray, R2: np.ndarray,
          rows: slice) -> tuple[np.ndarray, np.ndarray]:
-    """One move of the particles in ``rows``: eqs. (15)-(18); new (V, X) arrays."""
+    """One move of the particles in ``rows``: eqs. (15)-(18); new (V, X) arrays (compiled
+    where kernels are on: ``swarm_kernel.pso_move``, the same numbers)."""
     X, V, Xp = state.X[rows], state.V[rows], state.Xp[rows]
+    kernel = swarm_kernels()
+    if kernel is not None:
+        return kernel.pso_move(X, V, Xp, R1, R2, state.attractor, float(state.w),
+                               float(params.cognitive), float(params.social), state.vmax,
+                               state.lower, state.upper, params.boundary == "mirror")
     # velocity update, eq. (15)
     V = (state.w * V + params.cognitive * R1 * (Xp - X)
          + params.social * R2 * (state.attractor - X))

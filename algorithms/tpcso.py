@@ -29,6 +29,7 @@ from uavbench.algorithms.base import (
     evolve,
     first_best,
     stable_order,
+    swarm_kernels,
     uniform_in_box,
 )
 from uavbench.checks import check_bool, check_choice, check_positive_int, check_range
@@ -106,16 +107,21 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     """Pair, compete and move the losers, each half vectorised over its pairs: (losers, every
     particle's velocity after the generation, the losers' new positions); winners keep
     their velocities."""
-    winners, losers, targets = [], [], []
-    for k, half in enumerate(state.halves):
-        w_k, l_k = compete(half, state.fitness, rng)
-        winners.append(w_k)
-        losers.append(l_k)
-        targets.append(np.broadcast_to(attractors[k], (l_k.shape[0], state.X.shape[1])))
-    win, lose, A = np.concatenate(winners), np.concatenate(losers), np.concatenate(targets)
-    x, v = state.X[lose], state.V[lose]
-    R1, R2, R3 = (rng.random(x.shape) for _ in range(3))
+    win, lose, split = pairs(state, rng)
     w = state.w if params.harmonised else 1.0
+    kernel = swarm_kernels(draws=True)
+    if kernel is not None:  # the draws and the update below, compiled: the same numbers
+        V, x = state.V.copy(), np.empty((lose.shape[0], state.X.shape[1]))
+        kernel.pair_learn_into(state.X, V, win, lose, split,
+                               np.ascontiguousarray(attractors, dtype=np.float64), float(w),
+                               float(params.phi), state.lower, state.upper, rng, x)
+        return lose, V, x
+    # r1, r2, r3 ~ U[0, 1)^(m x D) in one call: the numbers of three calls in turn
+    R1, R2, R3 = rng.random((3, lose.shape[0], state.X.shape[1]))
+    # half 1's losers learn from a_1, half 2's from a_2
+    A = np.concatenate([np.broadcast_to(attractors[k], (n_k, state.X.shape[1]))
+                        for k, n_k in enumerate((split, lose.shape[0] - split))])
+    x, v = state.X[lose], state.V[lose]
     # loser update (docs/fidelity.md §T2, §T3):
     # v <- r1 o v + r2 o (x_w - x_l) + phi r3 o (a_k - x_l)
     v = w * R1 * v + R2 * (state.X[win] - x) + params.phi * R3 * (A - x)
@@ -123,6 +129,17 @@ def learn(params: Params, state: State, attractors: np.ndarray,
     V[lose] = v
     # x_l <- x_l + v_l, clipped to the box
     return lose, V, clip_to_box(x + v, state.lower, state.upper)
+
+
+def pairs(state: State, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, int]:
+    """Each half's random pairs and their competition (``compete``, half 1 then half 2):
+    (winners, losers, how many losers half 1 has)."""
+    winners, losers = [], []
+    for half in state.halves:
+        w_k, l_k = compete(half, state.fitness, rng)
+        winners.append(w_k)
+        losers.append(l_k)
+    return np.concatenate(winners), np.concatenate(losers), losers[0].shape[0]
 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:

@@ -1,0 +1,336 @@
+"""The PSO family's array work compiled (numba): the same numbers as the numpy path.
+
+``pso.move`` (PSO, SPSO, FWL-PSO), ``fermat_weber.geometric_median`` (FWL-PSO's attractor),
+``llso.learn`` and ``tpcso.learn`` call these through ``base.swarm_kernels()`` when
+``uavbench.numerics.kernels_enabled()`` (the learners, which draw, also when
+``draws_agree()``); otherwise (``UAVBENCH_KERNELS=off``) their numpy lines run. The fused
+loops of ``uavbench.fused.terrain_swarm`` call the same functions. Problem-agnostic: an
+algorithm never sees a problem.
+
+The draws are numpy's calls in numpy's order, each as numpy draws it: r1, r2, r3 as one
+``random((3, m, D))`` (the numbers of three calls in turn), LL-PSO's exemplars as
+``integers`` of a size, or one ``integers`` a learner where numpy's bound is an array (its
+elements are drawn in turn, an empty range drawing nothing, as the scalar call does).
+
+Bit for bit with the numpy path, because every float operation is numpy's, in its order:
+
+- the moves are elementwise: eq. (15) is ((w v + (c1 r1)(x_p - x)) + (c2 r2)(a - x)) as
+  Python evaluates numpy's expression left to right, LL-PSO's and TPCSO's learner updates
+  likewise; the box clips are ``np.minimum(np.maximum(x, lo), hi)`` with numpy's rules (NaN
+  propagates, a tie returns the bound: the second operand);
+- Weiszfeld's step (eqs. 4, 14) repeats numpy's reductions: ``np.einsum("ij,ij->i")`` as
+  numpy's x86-64 baseline kernel adds (two lanes, products rounded then added, blocks of
+  eight taken last to first, the odd tail padded with zeros, the lanes added last), the
+  weights' sum as ``np.sum`` (0 + numpy's pairwise sum with eight accumulators), the rows
+  in order as ``weighted_rows``. These reductions are numpy's build's, not IEEE's, so
+  ``weiszfeld_agrees`` compares the compiled step with numpy's once per process; on a
+  mismatch (another numpy build or CPU family) one warning line, and numpy's path.
+
+No ``fastmath``: numba neither fuses a product into an add nor reorders a sum.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+from numba import njit
+
+BLOCK = 128                 # numpy's pairwise summation: blocks of up to 128, 8 accumulators
+_AGREES: list[bool] = []    # the Weiszfeld self-check's verdict, once per process
+SELF_CHECK_SEED = 36        # the self-check's inputs
+
+
+# ---- numpy's elementwise rules ----------------------------------------------------------
+
+
+@njit(cache=True)
+def clip(x: float, lo: float, hi: float) -> float:
+    """np.minimum(np.maximum(x, lo), hi) for one float: NaN propagates, a tie keeps the bound."""
+    y = x if (x != x) or (lo < x) else lo
+    return y if (y != y) or (y < hi) else hi
+
+
+# ---- PSO's move, eqs. (15)-(18) ---------------------------------------------------------
+
+
+@njit(cache=True)
+def pso_move(X: np.ndarray, V: np.ndarray, Xp: np.ndarray, R1: np.ndarray, R2: np.ndarray,
+             attractor: np.ndarray, w: float, c1: float, c2: float, vmax: np.ndarray,
+             lower: np.ndarray, upper: np.ndarray, mirror: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``pso.move``'s numpy lines for the (m, D) rows given: the new (V, X)."""
+    m, dim = X.shape
+    V_new, X_new = np.empty((m, dim)), np.empty((m, dim))
+    for i in range(m):
+        for d in range(dim):
+            x = X[i, d]
+            # velocity update, eq. (15); clamp, eq. (16)
+            v = w * V[i, d] + (c1 * R1[i, d]) * (Xp[i, d] - x) \
+                + (c2 * R2[i, d]) * (attractor[d] - x)
+            v = clip(v, -vmax[d], vmax[d])
+            # position update, eq. (17); bounds, eq. (18) ("mirror" first negates v)
+            x = x + v
+            if mirror and ((x < lower[d]) or (x > upper[d])):
+                v = -v
+            V_new[i, d] = v
+            X_new[i, d] = clip(x, lower[d], upper[d])
+    return V_new, X_new
+
+
+# ---- the learners of LL-PSO and TPCSO ----------------------------------------------------
+
+
+@njit(cache=True)
+def exemplar_draws(m: int, size: int, nl: int,
+                   rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``llso.exemplar_ranks`` for the m = n - LS learners of ranks LS.., level
+    min(rank // LS, NL - 1) + 1: the same draws (q1, q2, then l1 and l2 one per learner,
+    an empty range drawing nothing, then m1, m2) and the ranks (k1, k2)."""
+    q1 = rng.integers(0, size, m)
+    q2 = rng.integers(0, size - 1, m)
+    l1, l2 = np.empty(m, np.int64), np.empty(m, np.int64)
+    for r in range(m):
+        l1[r] = rng.integers(0, max(min((size + r) // size, nl - 1), 1))
+    for r in range(m):
+        l2[r] = rng.integers(0, max(min((size + r) // size, nl - 1) - 1, 1))
+    m1 = rng.integers(0, size, m)
+    m2 = rng.integers(0, size, m)
+    k1, k2 = np.empty(m, np.int64), np.empty(m, np.int64)
+    for r in range(m):
+        if min((size + r) // size, nl - 1) + 1 == 2:  # two distinct particles of level 1
+            q = q2[r] + (1 if q2[r] >= q1[r] else 0)
+            k1[r], k2[r] = min(q1[r], q), max(q1[r], q)
+        else:  # one particle of each of two distinct better levels a < b
+            b = l2[r] + (1 if l2[r] >= l1[r] else 0)
+            k1[r] = min(l1[r], b) * size + m1[r]
+            k2[r] = max(l1[r], b) * size + m2[r]
+    return k1, k2
+
+
+@njit(cache=True)
+def level_learn_into(X: np.ndarray, V: np.ndarray, order: np.ndarray, size: int, nl: int,
+                     w: float, phi: float, lower: np.ndarray, upper: np.ndarray,
+                     rng: np.random.Generator, X_out: np.ndarray) -> bool:
+    """``llso.learn`` after the order: its draws (the exemplars, then r1, r2, r3 in one
+    ``random`` call) and its update of the learners order[LS:], in place: their rows of V,
+    their new positions into X_out (m, D), exemplars read from X as it is. False when a
+    new coordinate is not finite."""
+    m, dim = X.shape[0] - size, X.shape[1]
+    k1, k2 = exemplar_draws(m, size, nl, rng)
+    R = rng.random((3, m, dim))
+    finite = True
+    for r in range(m):
+        i, a, b = order[size + r], order[k1[r]], order[k2[r]]
+        for d in range(dim):
+            x = X[i, d]
+            # v <- ((w r1) v + r2 (x_k1 - x)) + (phi r3)(x_k2 - x); x <- clip(x + v)
+            v = (w * R[0, r, d]) * V[i, d] + R[1, r, d] * (X[a, d] - x) \
+                + (phi * R[2, r, d]) * (X[b, d] - x)
+            V[i, d] = v
+            X_out[r, d] = clip(x + v, lower[d], upper[d])
+            finite = finite and np.isfinite(X_out[r, d])
+    return finite
+
+
+@njit(cache=True)
+def pair_learn_into(X: np.ndarray, V: np.ndarray, win: np.ndarray, lose: np.ndarray,
+                    split: int, targets: np.ndarray, w: float, phi: float, lower: np.ndarray,
+                    upper: np.ndarray, rng: np.random.Generator, X_out: np.ndarray) -> bool:
+    """``tpcso.learn`` after the pairs: r1, r2, r3 in one ``random`` call, then each loser
+    learns from its winner and a_k (``targets[0]`` for the first ``split`` losers, half 1's,
+    ``targets[1]`` after), in place: their rows of V, their new positions into X_out (m, D).
+    False when a new coordinate is not finite."""
+    m, dim = lose.shape[0], X.shape[1]
+    R = rng.random((3, m, dim))
+    finite = True
+    for r in range(m):
+        i, a, k = lose[r], win[r], 0 if r < split else 1
+        for d in range(dim):
+            x = X[i, d]
+            # v <- ((w r1) v + r2 (x_w - x)) + (phi r3)(a_k - x); x <- clip(x + v)
+            v = (w * R[0, r, d]) * V[i, d] + R[1, r, d] * (X[a, d] - x) \
+                + (phi * R[2, r, d]) * (targets[k, d] - x)
+            V[i, d] = v
+            X_out[r, d] = clip(x + v, lower[d], upper[d])
+            finite = finite and np.isfinite(X_out[r, d])
+    return finite
+
+
+# ---- Weiszfeld's iteration, eqs. (4), (13)-(14) ------------------------------------------
+
+
+@njit(cache=True)
+def _block(a: np.ndarray, start: int, n: int) -> float:
+    """numpy's pairwise sum of a block a[start:start + n], n <= 128: under 8 terms one by
+    one; else 8 accumulators combined ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)),
+    then the rest one by one."""
+    if n < 8:
+        total = 0.0
+        for i in range(start, start + n):
+            total += a[i]
+        return total
+    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+    i = 8
+    while i < n - n % 8:
+        j = start + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += a[start + i]
+        i += 1
+    return total
+
+
+@njit(cache=True)
+def pairwise_sum(a: np.ndarray) -> float:
+    """``np.sum(a)`` of a contiguous float64 (n,) array: 0 + numpy's pairwise sum, which
+    splits a range over 128 into halves (the first a multiple of 8) summed apart and added.
+    The halving tree is walked with a stack of its own (numba's cache cannot reload a
+    recursive function)."""
+    n = a.shape[0]
+    if n <= BLOCK:
+        return 0.0 + _block(a, 0, n)
+    starts, sizes = np.empty(64, np.int64), np.empty(64, np.int64)
+    left, waiting = np.empty(64), np.zeros(64, np.bool_)  # a node's left half, summed
+    top, starts[0], sizes[0] = 0, 0, n
+    while True:
+        if sizes[top] > BLOCK:  # descend into the left half
+            half = sizes[top] // 2
+            half -= half % 8
+            top += 1
+            starts[top], sizes[top], waiting[top] = starts[top - 1], half, False
+            continue
+        value = _block(a, starts[top], sizes[top])
+        top -= 1
+        while top >= 0 and waiting[top]:  # both halves summed: left + right
+            value = left[top] + value
+            top -= 1
+        if top < 0:
+            return 0.0 + value
+        # the left half summed: keep it, descend into the right half
+        left[top], waiting[top] = value, True
+        half = sizes[top] // 2
+        half -= half % 8
+        top += 1
+        starts[top], sizes[top], waiting[top] = starts[top - 1] + half, sizes[top - 1] - half, \
+            False
+
+
+@njit(cache=True)
+def _distance(P: np.ndarray, i: int, F: np.ndarray) -> float:
+    """sqrt(np.einsum("ij,ij->i", P - F, P - F)[i]): lane l adds the squares of elements
+    l, l + 2, ..., a block of eight as s0 + (s2 + (s4 + (s6 + lane))); a last odd element
+    meets a zero in the other lane; then 0 + (lane 0 + lane 1)."""
+    dim = P.shape[1]
+    lane0 = lane1 = 0.0
+    j = 0
+    while dim - j >= 8:
+        e0, e1, e2, e3 = P[i, j] - F[j], P[i, j + 1] - F[j + 1], P[i, j + 2] - F[j + 2], \
+            P[i, j + 3] - F[j + 3]
+        e4, e5, e6, e7 = P[i, j + 4] - F[j + 4], P[i, j + 5] - F[j + 5], \
+            P[i, j + 6] - F[j + 6], P[i, j + 7] - F[j + 7]
+        lane0 = e0 * e0 + (e2 * e2 + (e4 * e4 + (e6 * e6 + lane0)))
+        lane1 = e1 * e1 + (e3 * e3 + (e5 * e5 + (e7 * e7 + lane1)))
+        j += 8
+    while j < dim:
+        e0 = P[i, j] - F[j]
+        lane0 = e0 * e0 + lane0
+        if j + 1 < dim:
+            e1 = P[i, j + 1] - F[j + 1]
+            lane1 = e1 * e1 + lane1
+        else:
+            lane1 = 0.0 * 0.0 + lane1
+        j += 2
+    return math.sqrt(0.0 + (lane0 + lane1))
+
+
+@njit(cache=True)
+def _weighted_mean(w: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """weighted_rows(w, P) / w.sum(): each column w_0 P_0 + w_1 P_1 + ... in order, over
+    numpy's sum of the weights."""
+    p, dim = P.shape
+    total = pairwise_sum(w)
+    out = np.empty(dim)
+    for d in range(dim):
+        s = w[0] * P[0, d]
+        for i in range(1, p):
+            s = s + w[i] * P[i, d]
+        out[d] = s / total
+    return out
+
+
+@njit(cache=True)
+def weiszfeld(P: np.ndarray, eta: np.ndarray, start: np.ndarray, centroid: bool,
+              iterations: int, tol: float) -> np.ndarray:
+    """``geometric_median``'s numpy lines on checked (p, D) points and (p,) weights: F_1 the
+    weighted centroid (``centroid``) or ``start``, then ``iterations`` Weiszfeld steps;
+    a point within ``tol`` of F_j (eq. 14, second branch) is returned."""
+    p = P.shape[0]
+    F = _weighted_mean(eta, P) if centroid else start.copy()
+    d, inv = np.empty(p), np.empty(p)
+    for _ in range(iterations):
+        for i in range(p):
+            d[i] = _distance(P, i, F)
+        # d.min() <= tol, numpy's min (a NaN distance makes it NaN: no point coincides)
+        low = d[0]
+        for i in range(1, p):
+            if not (low <= d[i]):
+                low = d[i] if low == low else low
+        if low <= tol:  # eq. (14), second branch: the first point within tol
+            for i in range(p):
+                if d[i] <= tol:
+                    return P[i].copy()
+        # eq. (14), first branch: F_{j+1} = (sum eta_i X_i / d_i) / (sum eta_i / d_i)
+        for i in range(p):
+            inv[i] = eta[i] / d[i]
+        F = _weighted_mean(inv, P)
+    return F
+
+
+@njit(cache=True)
+def fermat_weber_point(Xp: np.ndarray, Jp: np.ndarray, count: int, finite_pool: bool,
+                       previous: np.ndarray, from_previous: bool, iterations: int,
+                       tol: float) -> np.ndarray:
+    """``fwlpso.fermat_weber_attractor``: the ``count`` best personal bests by a stable sort
+    (eq. 11; with ``finite_pool`` the infinite ones dropped when the best is finite), then
+    their Fermat-Weber location from the centroid or from ``previous`` (eqs. 13-14)."""
+    order = np.argsort(Jp, kind="mergesort")[:count]
+    if finite_pool and np.isfinite(Jp[order[0]]):
+        order = order[np.isfinite(Jp[order])]
+    P = np.empty((order.shape[0], Xp.shape[1]))
+    for k in range(order.shape[0]):
+        P[k, :] = Xp[order[k], :]
+    return weiszfeld(P, np.ones(order.shape[0]), previous, not from_previous, iterations, tol)
+
+
+def weiszfeld_agrees(numpy_median: Callable[..., np.ndarray]) -> bool:
+    """Whether ``weiszfeld`` gives ``numpy_median``'s numbers (``fermat_weber.weiszfeld_numpy``,
+    passed in: (points, weights, iterations, start, tol)) on a fixed set of point clouds:
+    checked once per process; on a mismatch one warning line, and False (numpy's path)."""
+    if not _AGREES:
+        rng = np.random.default_rng(SELF_CHECK_SEED)
+        same = True
+        for p, dim in ((1, 3), (5, 1), (9, 7), (25, 30), (25, 60), (17, 41), (130, 9)):
+            P = rng.standard_normal((p, dim)) * 10.0 ** rng.uniform(-3.0, 3.0, (p, dim))
+            eta = rng.uniform(0.5, 2.0, p)
+            for weights, start in ((np.ones(p), None), (eta, P.mean(axis=0) + 0.5)):
+                ours = weiszfeld(P, weights, np.zeros(dim) if start is None else start,
+                                 start is None, 6, 1e-300)
+                same = same and np.array_equal(ours, numpy_median(P, weights, 6, start, 1e-300))
+        if not same:
+            warnings.warn("uavbench: the compiled Weiszfeld step does not give numpy's sums on "
+                          "this install; geometric_median takes numpy's path",
+                          RuntimeWarning, stacklevel=2)
+        _AGREES.append(same)
+    return _AGREES[0]
