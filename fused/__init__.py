@@ -39,6 +39,9 @@ FUSED: dict[tuple[str, str], Loop | str] = {
     ("spso", "terrain"): "uavbench.fused.terrain:pso_iterations",
     ("de", "terrain"): "uavbench.fused.terrain:de_iterations",
     ("acvdepso", "terrain"): "uavbench.fused.terrain_acvdepso:acvdepso_iterations",
+    ("fwlpso", "terrain"): "uavbench.fused.terrain_swarm:fwlpso_iterations",
+    ("llso", "terrain"): "uavbench.fused.terrain_swarm:llso_iterations",
+    ("tpcso", "terrain"): "uavbench.fused.terrain_swarm:tpcso_iterations",
     ("ga", "terrain"): "uavbench.fused.terrain_ga:ga_iterations",
 }
 

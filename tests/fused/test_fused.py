@@ -20,7 +20,13 @@ READINGS = {"pso": ({}, {"gbest_update": "asynchronous", "boundary": "mirror"}),
             "spso": ({}, {"gbest_update": "synchronous", "boundary": "clip"}),
             "de": ({}, {"selection": "non_strict"}),
             "acvdepso": ({}, {"boundary": "mirror", "de_crossover": 0.3, "cauchy_scale": 2.0}),
-            "ga": ({}, {"selection": "random", "mutation_rate": 0.25, "extra_range": 0.1})}
+            "ga": ({}, {"selection": "random", "mutation_rate": 0.25, "extra_range": 0.1}),
+            "fwlpso": ({}, {"boundary": "mirror", "elite_pool": "finite", "elite_count": 7,
+                            "weiszfeld_start": "previous"}),
+            "llso": ({"level_pool": [4, 6, 8, 10, 20]}, {"level_pool": [2, 3, 30],
+                                                         "harmonised": True}),
+            "tpcso": ({}, {"split": "resplit", "harmonised": True, "phase2_exemplar": "top_q_mean",
+                           "population_size": 61})}
 CASES = [(key, encoding, cost, fields) for key in ENTRIES
          for encoding in ("cartesian", "spherical") for cost in ("spso", "paper")
          for fields in READINGS[key]]
@@ -63,7 +69,7 @@ def test_a_fused_run_is_the_generic_run(key, encoding, cost, fields):
 @pytest.mark.parametrize("key", ENTRIES)
 def test_an_evaluation_budget_stops_at_the_same_iteration(key):
     problem = _problem("spherical", "spso")
-    params = build_params(key, {"population_size": 40})
+    params = build_params(key, {"population_size": 40, **READINGS[key][0]})
     _same(*_pair(key, params, problem, Budget(iterations=None, evaluations=1_234)))
 
 
