@@ -22,7 +22,7 @@ def kernels_enabled() -> bool:
 def numpy_draws(rng: np.random.Generator) -> tuple[np.ndarray, ...]:
     """The self-check's block, drawn by numpy: the calls the fused loops make."""
     return (rng.random((2, 3, 7)), rng.integers(0, 497, size=9), rng.standard_normal(9),
-            rng.standard_cauchy(5))
+            rng.standard_cauchy(5), rng.normal(np.arange(7) * 0.125, 0.1))
 
 
 def compiled_draws(rng: np.random.Generator) -> tuple[np.ndarray, ...]:
