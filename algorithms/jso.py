@@ -20,6 +20,7 @@ the reading this suite takes of jSO's "p_max = 0.25, p_min = p_max / 2") or
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,6 +106,15 @@ def clamp_by_stage(F: np.ndarray, CR: np.ndarray, spent: float) -> tuple[np.ndar
     return F, CR
 
 
+def stage_values(spent: float) -> tuple[float, float, float]:
+    """``clamp_by_stage``'s and ``weighted_scale``'s numbers at ``spent``: (the CR_i floor,
+    the F_i cap, the F_w factor), -inf and +inf where no clamp applies (jSO)."""
+    floor = next((value for stop, value in CR_FLOORS if spent < stop), -math.inf)
+    cap = F_CAP[1] if spent < F_CAP[0] else math.inf
+    factor = next((value for stop, value in FW_STAGES if spent < stop), FW_LATE)
+    return floor, cap, factor
+
+
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,
          rng: np.random.Generator) -> tuple[State, np.ndarray]:
     shade.require_horizon(OWNER, params.iterations, params.max_evaluations)
@@ -117,6 +127,10 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     spent = shade.progress(state.evaluations, state.iteration, params.max_evaluations,
                            params.iterations)
+    kernel = shade.compiled()
+    if kernel is not None:  # the same generation compiled (algorithms.shade_kernel)
+        return shade.compiled_ask(kernel, rng, state, p_schedule(params, spent),
+                                  *stage_values(spent))
     # parameters from a random memory entry each (SHADE), then jSO's stage clamps
     F, CR = clamp_by_stage(*shade.sample_parameters(rng, state), spent)
     # current-to-pBest-w/1/bin with this generation's p; the archive's deletion keys

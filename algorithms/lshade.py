@@ -68,6 +68,9 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
 
 
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    kernel = shade.compiled()
+    if kernel is not None:  # the same generation compiled (algorithms.shade_kernel)
+        return shade.compiled_ask(kernel, rng, state, params.p_best)
     # parameters from a random memory entry each (SHADE)
     F, CR = shade.sample_parameters(rng, state)
     # current-to-pbest/1/bin, F on both differences; the archive's deletion keys

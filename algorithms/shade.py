@@ -14,7 +14,9 @@ Sources, cited below by short name:
 
 One generation is batched: ``ask`` returns the whole trial population, ``tell`` selects,
 archives, updates the memories and shrinks the population. ``tell`` draws no randoms: the
-archive's random deletions use keys drawn in ``ask`` (``State.deletion_keys``).
+archive's random deletions use keys drawn in ``ask`` (``State.deletion_keys``). Where kernels
+are on, ``ask`` and ``tell`` run compiled (``compiled``: ``algorithms.shade_kernel``, the
+same draws and numbers in one call each); the numpy functions here are the reference.
 
 Horizon: the schedules run on the fraction of the run spent, ``progress`` = nfe / max_nfe
 (the papers' clock) when ``max_evaluations`` is set, generations / ``iterations`` when the
@@ -28,12 +30,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
 from uavbench.algorithms.base import StateBase, as_bounds, evolve, stable_order, uniform_in_box
 from uavbench.algorithms.de import binomial_mask
 from uavbench.checks import check_positive_int
+from uavbench.numerics import kernels_enabled
 
 SCALE_SPREAD = 0.1     # SHADE: F_i = randc(M_F,r, 0.1), a Cauchy of scale 0.1
 CROSS_SPREAD = 0.1     # SHADE: CR_i = randn(M_CR,r, 0.1), a normal of deviation 0.1
@@ -260,6 +264,33 @@ def keep_best(X: np.ndarray, fitness: np.ndarray, n: int) -> tuple[np.ndarray, n
     return X[keep], fitness[keep]
 
 
+# ---- the compiled generation (``algorithms.shade_kernel``) ---------------------------------
+
+
+def compiled() -> ModuleType | None:
+    """``algorithms.shade_kernel`` where the compiled generation may run: kernels on
+    (``UAVBENCH_KERNELS``) and its draws and sums numpy's here; else None (numpy's path)."""
+    if not kernels_enabled():
+        return None
+    from uavbench.algorithms import shade_kernel  # numba loads on first use
+
+    return shade_kernel if shade_kernel.agrees() else None
+
+
+def compiled_ask(kernel: ModuleType, rng: np.random.Generator, state: State, p: float,
+                 cr_floor: float = -math.inf, f_cap: float = math.inf,
+                 fw_factor: float = 1.0) -> tuple[State, np.ndarray]:
+    """``sample_parameters`` then ``generation`` in one compiled call, the same draws and
+    numbers: (the state with F, CR and the deletion keys, the trials). jSO's stage clamps
+    CR_i = max(CR_i, cr_floor), F_i = min(F_i, f_cap) and F_w = fw_factor F_i come between
+    (their defaults change nothing: L-SHADE)."""
+    U, F, CR, keys = kernel.ask_generation(
+        rng, state.X, state.fitness, state.archive, state.memory_f, state.memory_cr,
+        state.cr_terminal, state.lower, state.upper, float(p), float(cr_floor), float(f_cap),
+        float(fw_factor), SCALE_SPREAD, CROSS_SPREAD)
+    return evolve(state, F=F, CR=CR, deletion_keys=keys), U
+
+
 # ---- the shared init / tell -----------------------------------------------------------------
 
 
@@ -295,6 +326,15 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
     if not state.initialised:
         state = with_best(state, U, fitness)
         return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
+    evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
+    # LPSR: the next population size from the fraction of the run spent; |A| = r_arc N
+    n_next = max(n_min, linear_size(state.n_init, n_min,
+                                    progress(evaluations, iteration, max_evaluations,
+                                             iterations)))
+    kernel = compiled()
+    if kernel is not None:
+        return compiled_tell(kernel, state, U, fitness, n_next, archive_rate=archive_rate,
+                             averaged=averaged, fixed_last=fixed_last)
     old = state.fitness
     # selection: u_i replaces x_i if f(u_i) <= f(x_i); a strict improvement is a success
     replaced, success = fitness <= old, fitness < old
@@ -307,13 +347,26 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
     state = update_memory(state, state.F[success], state.CR[success], weights,
                           averaged=averaged, fixed_last=fixed_last)
     state = with_best(state, U, fitness)
-    evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
-    # LPSR: the next population size from the fraction of the run spent; |A| = r_arc N
-    n_next = max(n_min, linear_size(state.n_init, n_min,
-                                    progress(evaluations, iteration, max_evaluations,
-                                             iterations)))
     X, J = keep_best(X, J, n_next)
     capacity = round_half_up(archive_rate * X.shape[0])
     archive = truncate_archive(archive, state.deletion_keys, capacity)
     return evolve(state, X=X, fitness=J, archive=archive, evaluations=evaluations,
                   iteration=iteration, F=None, CR=None, deletion_keys=None)
+
+
+def compiled_tell(kernel: ModuleType, state: State, U: np.ndarray, fitness: np.ndarray,
+                  n_next: int, *, archive_rate: float, averaged: bool,
+                  fixed_last: bool) -> State:
+    """``tell_generation`` after the first population in one compiled call (selection,
+    archive, memory update, LPSR to ``n_next``, archive truncation): the same state."""
+    U = np.ascontiguousarray(U, dtype=np.float64)
+    fitness = np.ascontiguousarray(fitness, dtype=np.float64)
+    X, J, archive, M_F, M_CR, terminal, slot, first = kernel.tell_selection(
+        U, fitness, state.X, state.fitness, state.archive, state.F, state.CR,
+        state.deletion_keys, state.memory_f, state.memory_cr, state.cr_terminal, state.slot,
+        averaged, fixed_last, n_next, float(archive_rate))
+    best = {"best_x": U[first], "best_f": float(fitness[first])} \
+        if fitness[first] < state.best_f else {}
+    return evolve(state, X=X, fitness=J, archive=archive, memory_f=M_F, memory_cr=M_CR,
+                  cr_terminal=terminal, slot=slot, evaluations=state.evaluations + U.shape[0],
+                  iteration=state.iteration + 1, F=None, CR=None, deletion_keys=None, **best)

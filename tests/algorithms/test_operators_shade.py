@@ -272,3 +272,15 @@ def test_initial_population_sizes():
 def test_bad_params_are_refused(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_jso_stage_values_are_the_clamps_and_the_weighted_scale():
+    # the compiled generation's (floor, cap, factor) give clamp_by_stage's and weighted_scale's
+    rng = np.random.default_rng(2)
+    F, CR = rng.random(50), rng.random(50)
+    for spent in (0.0, 0.19, 0.2, 0.249, 0.25, 0.39, 0.4, 0.49, 0.5, 0.59, 0.6, 1.0):
+        floor, cap, factor = jso.stage_values(spent)
+        clamped_F, clamped_CR = jso.clamp_by_stage(F, CR, spent)
+        assert np.array_equal(np.maximum(CR, floor), clamped_CR)
+        assert np.array_equal(np.minimum(F, cap), clamped_F)
+        assert np.array_equal(factor * clamped_F, jso.weighted_scale(clamped_F, spent))

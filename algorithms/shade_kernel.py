@@ -1,0 +1,345 @@
+"""SHADE's generation compiled (numba): the same numbers as ``algorithms.shade``'s numpy path.
+
+L-SHADE and jSO call ``ask_generation`` and ``tell_selection`` (through ``shade.compiled``)
+when ``uavbench.numerics.kernels_enabled()`` and the compiled draws and sums are numpy's
+here (``agrees``); otherwise the numpy path runs. Problem-agnostic: an algorithm never
+sees a problem.
+
+Bit for bit with the numpy path (``shade.sample_parameters`` .. ``shade.tell_generation``):
+
+- the draws are numpy's calls in numpy's order, each a whole array as numpy draws it
+  (``integers`` of a size buffers its 32-bit halves per call): the slots r_i, the normals
+  of CR_i (``rng.normal(M_CR,r, 0.1)`` is M_CR,r + 0.1 z_i, z_i standard normal), the
+  Cauchy F_i and their redraws round by round, the pbest picks, the two donor draws, the
+  crossover's U[0,1) (N, D) then j_rand, the archive's deletion keys;
+- each float operation is numpy's, in its order: v_ij = (x_ij + F_w,i (x_pbest,j - x_ij))
+  + F_i (x_r1,j - x_r2,j); ``np.clip`` as max-then-min; the stable sorts are mergesorts;
+- the sums of the weights and of the weighted Lehmer means are numpy's pairwise sums
+  (``pairwise_sum``: numpy's ``np.sum`` of a contiguous float64 array, 0 + the blocked
+  pairwise sum with 8 accumulators); ``sums_agree`` checks it against ``np.sum`` once per
+  process, and on a mismatch (a future numpy) the numpy path runs.
+
+Sources of each step: the docstrings of ``algorithms.shade`` (SHADE, L-SHADE, jSO).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+from numba import njit
+
+from uavbench.numerics import draws_agree
+
+BLOCK = 128          # numpy's pairwise summation: blocks of up to 128 summed with 8 accumulators
+_SUMS: list[bool] = []  # the sums' self-check verdict, once per process
+
+
+# ---- numpy's summation ----------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _block(a: np.ndarray, start: int, n: int) -> float:
+    """numpy's pairwise sum of a[start:start + n] for n <= 128: under 8 terms one by one;
+    else 8 accumulators combined ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then
+    the rest one by one."""
+    if n < 8:
+        total = 0.0
+        for i in range(start, start + n):
+            total += a[i]
+        return total
+    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+    i = 8
+    while i < n - n % 8:
+        j = start + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        total += a[start + i]
+        i += 1
+    return total
+
+
+@njit(cache=True)
+def pairwise_sum(a: np.ndarray) -> float:
+    """``np.sum(a)`` of a contiguous float64 (n,) array: 0 + numpy's pairwise sum, whose
+    segments over 128 terms are split in two (the first half a multiple of 8) and summed
+    apart, first + second. Walked with an explicit stack (numba cannot cache a recursive
+    function): a frame is (start, size, halves done)."""
+    if a.shape[0] <= BLOCK:
+        return 0.0 + _block(a, 0, a.shape[0])
+    frames = np.empty((64, 3), dtype=np.int64)  # depth <= log2 of the size
+    sums = np.empty(65)
+    frames[0, 0], frames[0, 1], frames[0, 2] = 0, a.shape[0], 0
+    depth, held = 1, 0
+    while depth:
+        start, n, done = frames[depth - 1, 0], frames[depth - 1, 1], frames[depth - 1, 2]
+        if n <= BLOCK:
+            sums[held] = _block(a, start, n)
+            held += 1
+            depth -= 1
+            continue
+        half = n // 2
+        half -= half % 8
+        if done == 2:  # both halves summed: their sum replaces them
+            sums[held - 2] = sums[held - 2] + sums[held - 1]
+            held -= 1
+            depth -= 1
+            continue
+        frames[depth - 1, 2] = done + 1
+        if done == 0:
+            frames[depth, 0], frames[depth, 1] = start, half
+        else:
+            frames[depth, 0], frames[depth, 1] = start + half, n - half
+        frames[depth, 2] = 0
+        depth += 1
+    return 0.0 + sums[0]
+
+
+def sums_agree() -> bool:
+    """Whether ``pairwise_sum`` is ``np.sum`` here, on arrays of 0 to 300 terms and a few
+    longer ones of spread magnitudes: checked once per process; False with one warning
+    line on a mismatch (the numpy path then runs)."""
+    if not _SUMS:
+        rng = np.random.default_rng(20261225)
+        same = True
+        for n in [*range(301), 517, 1031, 2048]:
+            a = rng.standard_normal(n) * 10.0 ** rng.uniform(-8.0, 8.0, n)
+            same = same and pairwise_sum(a) == np.sum(a)
+        if not same:
+            warnings.warn("uavbench: numpy's np.sum is not the pairwise sum the compiled "
+                          "SHADE generation reproduces on this install; L-SHADE and jSO take "
+                          "numpy's path", RuntimeWarning, stacklevel=2)
+        _SUMS.append(same)
+    return _SUMS[0]
+
+
+def agrees() -> bool:
+    """The compiled draws (``uavbench.numerics.draws_agree``) and sums are numpy's here."""
+    return draws_agree() and sums_agree()
+
+
+# ---- ask: parameters, mutation, repair, crossover, deletion keys ---------------------------
+
+
+@njit(cache=True)
+def _scale_factors(rng, mean: np.ndarray, spread: float) -> np.ndarray:
+    """``shade.sample_f``: F_i = M_F,r + 0.1 Cauchy; the non-positive ones redrawn together,
+    in index order, round after round; then min(F_i, 1)."""
+    n = mean.shape[0]
+    draw = rng.standard_cauchy(n)
+    F = np.empty(n)
+    bad = 0
+    for i in range(n):
+        F[i] = mean[i] + spread * draw[i]
+        bad += F[i] <= 0.0
+    while bad:
+        draw = rng.standard_cauchy(bad)
+        j, bad = 0, 0
+        for i in range(n):
+            if F[i] <= 0.0:
+                F[i] = mean[i] + spread * draw[j]
+                j += 1
+                bad += F[i] <= 0.0
+    for i in range(n):
+        F[i] = F[i] if F[i] < 1.0 else 1.0
+    return F
+
+
+@njit(cache=True)
+def ask_generation(rng, X: np.ndarray, fitness: np.ndarray, archive: np.ndarray,
+                   memory_f: np.ndarray, memory_cr: np.ndarray, terminal: np.ndarray,
+                   lower: np.ndarray, upper: np.ndarray, p: float, cr_floor: float,
+                   f_cap: float, fw_factor: float, f_spread: float,
+                   cr_spread: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One generation's (U, F, CR, deletion keys): ``shade.sample_parameters``, jSO's stage
+    clamps (CR_i = max(CR_i, cr_floor), F_i = min(F_i, f_cap)) and F_w = fw_factor F_i,
+    then ``shade.generation`` (L-SHADE: -inf, +inf and 1, which change nothing)."""
+    n, dim = X.shape
+    archived = archive.shape[0]
+    # r_i, then CR_i = randn(M_CR,r, 0.1) clipped to [0, 1], 0 where terminal (SHADE)
+    slots = rng.integers(0, memory_f.shape[0], n)
+    z = rng.standard_normal(n)
+    CR = np.empty(n)
+    mean_f = np.empty(n)
+    for i in range(n):
+        c = memory_cr[slots[i]] + cr_spread * z[i]
+        c = c if c > 0.0 else 0.0
+        c = c if c < 1.0 else 1.0
+        CR[i] = 0.0 if terminal[slots[i]] else c
+        mean_f[i] = memory_f[slots[i]]
+    # F_i = randc(M_F,r, 0.1) (SHADE); jSO's stage clamps; F_w (jSO current-to-pBest-w/1)
+    F = _scale_factors(rng, mean_f, f_spread)
+    Fw = np.empty(n)
+    for i in range(n):
+        CR[i] = CR[i] if CR[i] >= cr_floor else cr_floor
+        F[i] = F[i] if F[i] <= f_cap else f_cap
+        Fw[i] = fw_factor * F[i]
+    # x_pbest uniform among the round(N p) best, at least 2 (stable order)
+    top = min(max(2.0, math.floor(n * p + 0.5)), n)
+    picks = rng.random(n)
+    order = stable_head(fitness, int(top))
+    # r1 from P \ {i}; r2 from P u A \ {i, r1}: uniform draws stepped past the taken
+    draw1 = rng.integers(0, n - 1, n)
+    draw2 = rng.integers(0, n + archived - 2, n)
+    # binomial crossover's U[0,1) (N, D), then j_rand; the archive's deletion keys
+    cross = rng.random((n, dim))
+    j_rand = rng.integers(0, dim, n)
+    keys = rng.random(archived + n)
+    U = np.empty((n, dim))
+    for i in range(n):
+        r1 = draw1[i] + (draw1[i] >= i)
+        low, high = min(i, r1), max(i, r1)
+        r2 = draw2[i]
+        r2 += r2 >= low
+        r2 += r2 >= high
+        x_i, x_best, x_r1 = X[i], X[order[int(picks[i] * top)]], X[r1]
+        x_r2 = X[r2] if r2 < n else archive[r2 - n]
+        scale, weighted, rate, forced = F[i], Fw[i], CR[i], j_rand[i]
+        cross_i, u_i = cross[i], U[i]
+        for d in range(dim):  # every v_ij formed, as numpy does, then selected
+            x = x_i[d]
+            # current-to-pbest/1: v = x + F_w (x_pbest - x) + F (x_r1 - x_r2)
+            v = x + weighted * (x_best[d] - x) + scale * (x_r1[d] - x_r2[d])
+            # midpoint repair of a violated bound (SHADE)
+            v = (lower[d] + x) / 2.0 if v < lower[d] else v
+            v = (upper[d] + x) / 2.0 if v > upper[d] else v
+            # binomial crossover: v where U[0,1) <= CR_i or at j_rand
+            u_i[d] = v if (cross_i[d] <= rate) | (d == forced) else x
+    return U, F, CR, keys
+
+
+# ---- tell: selection, archive, memory, population reduction --------------------------------
+
+
+@njit(cache=True)
+def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
+    """Which entries the first ``count`` of the stable ascending order (``base.stable_order``)
+    holds, as a mask, without the sort: the entries below the count-th smallest value t,
+    then the first entries equal to t in index order (``values`` hold no NaN)."""
+    n = values.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    if count >= n:
+        keep[:] = True
+        return keep
+    if count <= 0:
+        return keep
+    t = np.partition(values, count - 1)[count - 1]
+    ties = count
+    for i in range(n):
+        ties -= values[i] < t
+    for i in range(n):
+        if values[i] < t:
+            keep[i] = True
+        elif values[i] == t and ties > 0:
+            keep[i] = True
+            ties -= 1
+    return keep
+
+
+@njit(cache=True)
+def stable_head(values: np.ndarray, count: int) -> np.ndarray:
+    """``base.stable_order(values)[:count]``: the ``count`` smallest (``stable_smallest``),
+    then sorted stably among themselves (a mergesort of those only)."""
+    head = np.flatnonzero(stable_smallest(values, count))
+    return head[np.argsort(values[head], kind="mergesort")]
+
+
+@njit(cache=True)
+def _lehmer(values: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
+    """(sum w S^2, sum w S), each numpy's sum of the products (L-SHADE's Lehmer mean)."""
+    square = np.empty(values.shape[0])
+    plain = np.empty(values.shape[0])
+    for i in range(values.shape[0]):
+        square[i] = weights[i] * (values[i] * values[i])
+        plain[i] = weights[i] * values[i]
+    return pairwise_sum(square), pairwise_sum(plain)
+
+
+@njit(cache=True)
+def tell_selection(U: np.ndarray, fitness: np.ndarray, X: np.ndarray, old: np.ndarray,
+                   archive: np.ndarray, F: np.ndarray, CR: np.ndarray, keys: np.ndarray,
+                   memory_f: np.ndarray, memory_cr: np.ndarray, terminal: np.ndarray,
+                   slot: int, averaged: bool, fixed_last: bool, n_next: int,
+                   archive_rate: float):
+    """``shade.tell_generation`` after the first population: (X, J, archive, M_F, M_CR,
+    terminal, k, the first row of least cost among the trials)."""
+    n, dim = X.shape
+    # selection: u_i replaces x_i if f(u_i) <= f(x_i); a strict improvement is a success
+    success = np.flatnonzero(fitness < old)
+    won = success.shape[0]
+    Xn = np.empty((n, dim))
+    J = np.empty(n)
+    for i in range(n):
+        if fitness[i] <= old[i]:
+            Xn[i] = U[i]
+            J[i] = fitness[i]
+        else:
+            Xn[i] = X[i]
+            J[i] = old[i]
+    # the memory entry k from S_F, S_CR and the improvement weights (SHADE, L-SHADE, jSO)
+    M_F, M_CR, term = memory_f.copy(), memory_cr.copy(), terminal.copy()
+    if won:
+        weights = np.empty(won)
+        infinite = 0
+        for j in range(won):
+            if math.isinf(old[success[j]]) and math.isfinite(fitness[success[j]]):
+                infinite += 1
+        if infinite:  # the infinite improvements share the weight (shade.improvement_weights)
+            for j in range(won):
+                f_old, f_new = old[success[j]], fitness[success[j]]
+                weights[j] = (1.0 if math.isinf(f_old) and math.isfinite(f_new) else 0.0) \
+                    / infinite
+        else:
+            delta = np.empty(won)
+            for j in range(won):
+                delta[j] = abs(old[success[j]] - fitness[success[j]])
+            total = pairwise_sum(delta)
+            for j in range(won):
+                weights[j] = delta[j] / total
+        S_F, S_CR = F[success], CR[success]
+        k = slot
+        square, plain = _lehmer(S_F, weights)
+        new_f = square / plain
+        M_F[k] = (new_f + M_F[k]) / 2.0 if averaged else new_f
+        square, plain = _lehmer(S_CR, weights)
+        if term[k] or S_CR.max() == 0.0 or plain == 0.0:
+            term[k] = True
+        else:
+            new_cr = square / plain
+            M_CR[k] = (new_cr + M_CR[k]) / 2.0 if averaged else new_cr
+        cycle = M_F.shape[0] - 1 if fixed_last else M_F.shape[0]
+        slot = (k + 1) % cycle
+    # the trials' best: the first row of least cost (row 0 when all are infinite)
+    first = 0
+    for i in range(n):
+        if fitness[i] < fitness[first]:
+            first = i
+    # LPSR: the N_{G+1} best (ties: the later ones deleted), in their order
+    if n_next < n:
+        keep = np.flatnonzero(stable_smallest(J, n_next))
+        Xn, J = Xn[keep], J[keep]
+    # the parents beaten strictly join the archive; |A| = round(r_arc N): random deletion,
+    # the rows of the smallest keys kept in their order
+    held = archive.shape[0]
+    capacity = int(math.floor(archive_rate * Xn.shape[0] + 0.5))
+    kept = stable_smallest(keys[:held + won], capacity)
+    pool = np.empty((min(held + won, capacity), dim))
+    row = 0
+    for j in range(held + won):
+        if kept[j]:
+            source = archive[j] if j < held else X[success[j - held]]
+            for d in range(dim):
+                pool[row, d] = source[d]
+            row += 1
+    return Xn, J, pool, M_F, M_CR, term, slot, first
