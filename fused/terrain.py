@@ -287,7 +287,7 @@ def binomial_mask(rng, cross, rate):
 
 
 @njit(cache=CACHE)
-def _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
+def de_draws(rng, donors, scale, cross, scale_min, scale_range, rate):
     """One generation's randoms into donors (N, 3), scale (N, D) and cross (N, D), drawn
     as ``de.draw_generation`` draws them: the donors, then beta = beta_min + (beta_max -
     beta_min) U[0, 1) (YPEA107), then the binomial mask."""
@@ -318,7 +318,7 @@ def _de_run(X, J, best_x, best_f, scale_min, scale_range, rate, strict, lower, u
     """``iterations`` generations of DE/rand/1/bin with in-place replacement, in place:
     (done, finite, best_f, costs, bests).
 
-    Each generation's randoms first (``_de_draws``), then the targets in exact groups
+    Each generation's randoms first (``de_draws``), then the targets in exact groups
     (``de.exact_group_end``: no trial of a group reads a target of the same group, so its
     trials are what the target-by-target loop builds): the group's mutants of eq. (D1)
     clipped to the box and crossed with their targets, priced as one block, then selected
@@ -333,7 +333,7 @@ def _de_run(X, J, best_x, best_f, scale_min, scale_range, rate, strict, lower, u
     U = np.empty((BLOCK, dim))
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
     for t in range(iterations):
-        _de_draws(rng, donors, scale, cross, scale_min, scale_range, rate)
+        de_draws(rng, donors, scale, cross, scale_min, scale_range, rate)
         first = 0
         while first < n:
             stop = _group_end(donors, first)

@@ -88,3 +88,54 @@ def test_long_runs_go_through_the_loop_in_chunks(monkeypatch):
     problem = _problem("spherical", "spso")
     _same(*_pair("spso", build_params("spso", {"population_size": 30}), problem,
                  Budget(iterations=11)))
+
+
+@pytest.mark.parametrize("key", ["spso", "acvdepso", "de", "ga"])
+def test_runs_in_odd_chunks_keep_each_loop_exact(monkeypatch, key):
+    # 3 iterations a call: ACVDEPSO's PSO / DE parity carries over from one call to the next
+    monkeypatch.setattr(runner, "FUSED_CHUNK", 3)
+    problem = _problem("cartesian", "paper")
+    _same(*_pair(key, build_params(key, {"population_size": 36}), problem,
+                 Budget(iterations=10)))
+
+
+@pytest.mark.parametrize(("n", "dim"), [(4, 3), (37, 30), (500, 60)])
+def test_compiled_de_draws_are_draw_generation(n, dim):
+    from uavbench.algorithms import de
+    from uavbench.fused.terrain import de_draws
+
+    params = build_params("de", {"population_size": n, "crossover_rate": 0.3})
+    ours, numpys = np.random.default_rng(11), np.random.default_rng(11)
+    found = (np.empty((n, 3), dtype=np.int64), np.empty((n, dim)),
+             np.empty((n, dim), dtype=bool))
+    de_draws(ours, *found, params.scale_min, params.scale_max - params.scale_min,
+             params.crossover_rate)
+    for got, expected in zip(found, de.draw_generation(params, n, dim, numpys), strict=True):
+        assert np.array_equal(got, expected)
+    assert ours.bit_generator.state == numpys.bit_generator.state
+
+
+@pytest.mark.parametrize("costs", [(1.0, 2.0, 3.0, np.inf), (np.inf,)])
+def test_the_ga_merge_is_the_stable_truncation(costs):
+    from uavbench.algorithms import ga
+    from uavbench.fused.terrain_ga import _truncate
+
+    rng = np.random.default_rng(5)
+    fitness = np.sort(rng.choice(costs, 40))          # ties everywhere, the parents sorted
+    f_new = rng.choice((*costs, 0.5), 25)
+    X, Y = rng.random((40, 3)), rng.random((25, 3))
+    X_keep, f_keep, worst = ga.truncate(X, fitness, Y, f_new)
+    found_X, found_f = np.empty_like(X), np.empty(40)
+    assert _truncate(X, fitness, Y, f_new, found_X, found_f) == worst
+    assert np.array_equal(found_X, X_keep) and np.array_equal(found_f, f_keep)
+
+
+def test_tournament_selection_declines_the_ga_loop():
+    from uavbench.experiments.runner import Counter, start
+    from uavbench.fused.terrain_ga import ga_iterations
+
+    problem = _problem("cartesian", "spso")
+    params = build_params("ga", {"population_size": 30, "selection": "tournament"})
+    state = start(ALGORITHMS["ga"], params, problem, np.random.default_rng(0), Counter())
+    assert ga_iterations(params, state, np.random.default_rng(0), problem, 3, None) is None
+    _same(*_pair("ga", params, problem, Budget(iterations=6)))
