@@ -30,6 +30,7 @@ from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_choice, check_positive_int, check_range
 
 OWNER = "jso"
+MEMORY = {"averaged": True, "fixed_last": True}  # iL-SHADE / jSO: (mean_WL + M_k) / 2, last fixed
 CR_FLOORS = ((0.25, 0.7), (0.5, 0.6))         # jSO: CR_i >= 0.7 before 25 %, >= 0.6 before 50 %
 F_CAP = (0.6, 0.7)                            # jSO: F_i <= 0.7 before 60 % of the run
 FW_STAGES = ((0.2, 0.7), (0.4, 0.8))          # jSO: F_w = 0.7 F before 20 %, 0.8 F before 40 %
@@ -124,13 +125,22 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
                                fixed_value=params.fixed_memory)
 
 
+def generation_numbers(params: Params, evaluations: int,
+                       iteration: int) -> tuple[float, float, float, float]:
+    """A generation's (p, CR_i floor, F_i cap, F_w factor) for the compiled generation
+    (``shade.compiled_ask``), at the fraction of the run spent after ``evaluations`` rows
+    and ``iteration`` generations: ``p_schedule`` and ``stage_values``."""
+    spent = shade.progress(evaluations, iteration, params.max_evaluations, params.iterations)
+    return (p_schedule(params, spent), *stage_values(spent))
+
+
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
-    spent = shade.progress(state.evaluations, state.iteration, params.max_evaluations,
-                           params.iterations)
     kernel = shade.compiled()
     if kernel is not None:  # the same generation compiled (algorithms.shade_kernel)
-        return shade.compiled_ask(kernel, rng, state, p_schedule(params, spent),
-                                  *stage_values(spent))
+        return shade.compiled_ask(kernel, rng, state,
+                                  *generation_numbers(params, state.evaluations, state.iteration))
+    spent = shade.progress(state.evaluations, state.iteration, params.max_evaluations,
+                           params.iterations)
     # parameters from a random memory entry each (SHADE), then jSO's stage clamps
     F, CR = clamp_by_stage(*shade.sample_parameters(rng, state), spent)
     # current-to-pBest-w/1/bin with this generation's p; the archive's deletion keys
@@ -141,8 +151,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     return shade.tell_generation(state, X, fitness, n_min=params.min_population_size,
-                                 archive_rate=params.archive_rate, averaged=True,
-                                 fixed_last=True, max_evaluations=params.max_evaluations,
+                                 archive_rate=params.archive_rate, **MEMORY,
+                                 max_evaluations=params.max_evaluations,
                                  iterations=params.iterations)
 
 

@@ -14,6 +14,7 @@ run's budget (the runner fills them: ``experiments.runner.with_horizon``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ from uavbench.algorithms.base import Algorithm, evolve
 from uavbench.checks import check_positive_int, check_range
 
 OWNER = "lshade"
+MEMORY = {"averaged": False, "fixed_last": False}  # L-SHADE: M_k = mean_WL, every entry written
 
 
 @dataclass(frozen=True)
@@ -67,10 +69,18 @@ def init(params: Params, lower: np.ndarray, upper: np.ndarray,
                                params.memory_f_init, params.memory_cr_init)
 
 
+def generation_numbers(params: Params, evaluations: int,
+                       iteration: int) -> tuple[float, float, float, float]:
+    """A generation's (p, CR_i floor, F_i cap, F_w factor) for the compiled generation
+    (``shade.compiled_ask``): L-SHADE's fixed p, no clamp, F_w = F_i."""
+    return float(params.p_best), -math.inf, math.inf, 1.0
+
+
 def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, np.ndarray]:
     kernel = shade.compiled()
     if kernel is not None:  # the same generation compiled (algorithms.shade_kernel)
-        return shade.compiled_ask(kernel, rng, state, params.p_best)
+        return shade.compiled_ask(kernel, rng, state,
+                                  *generation_numbers(params, state.evaluations, state.iteration))
     # parameters from a random memory entry each (SHADE)
     F, CR = shade.sample_parameters(rng, state)
     # current-to-pbest/1/bin, F on both differences; the archive's deletion keys
@@ -80,8 +90,8 @@ def ask(params: Params, state: State, rng: np.random.Generator) -> tuple[State, 
 
 def tell(params: Params, state: State, X: np.ndarray, fitness: np.ndarray) -> State:
     return shade.tell_generation(state, X, fitness, n_min=params.min_population_size,
-                                 archive_rate=params.archive_rate, averaged=False,
-                                 fixed_last=False, max_evaluations=params.max_evaluations,
+                                 archive_rate=params.archive_rate, **MEMORY,
+                                 max_evaluations=params.max_evaluations,
                                  iterations=params.iterations)
 
 

@@ -102,6 +102,14 @@ def linear_size(n_init: int, n_min: int, spent: float) -> int:
     return round_half_up(n_init + (n_min - n_init) * spent)
 
 
+def next_size(n_init: int, n_min: int, evaluations: int, iteration: int,
+              max_evaluations: int | None, iterations: int | None) -> int:
+    """N_{G+1} after ``evaluations`` rows and ``iteration`` generations told: ``linear_size``
+    at the fraction of the run spent, at least N_min (L-SHADE LPSR)."""
+    return max(n_min, linear_size(n_init, n_min, progress(evaluations, iteration,
+                                                          max_evaluations, iterations)))
+
+
 # ---- parameter sampling (SHADE) --------------------------------------------------------------
 
 
@@ -328,9 +336,7 @@ def tell_generation(state: State, U: np.ndarray, fitness: np.ndarray, *, n_min: 
         return evolve(state, X=U, fitness=fitness, evaluations=U.shape[0], initialised=True)
     evaluations, iteration = state.evaluations + U.shape[0], state.iteration + 1
     # LPSR: the next population size from the fraction of the run spent; |A| = r_arc N
-    n_next = max(n_min, linear_size(state.n_init, n_min,
-                                    progress(evaluations, iteration, max_evaluations,
-                                             iterations)))
+    n_next = next_size(state.n_init, n_min, evaluations, iteration, max_evaluations, iterations)
     kernel = compiled()
     if kernel is not None:
         return compiled_tell(kernel, state, U, fitness, n_next, archive_rate=archive_rate,

@@ -43,6 +43,8 @@ FUSED: dict[tuple[str, str], Loop | str] = {
     ("llso", "terrain"): "uavbench.fused.terrain_swarm:llso_iterations",
     ("tpcso", "terrain"): "uavbench.fused.terrain_swarm:tpcso_iterations",
     ("ga", "terrain"): "uavbench.fused.terrain_ga:ga_iterations",
+    ("lshade", "terrain"): "uavbench.fused.terrain_shade:lshade_iterations",
+    ("jso", "terrain"): "uavbench.fused.terrain_shade:jso_iterations",
 }
 
 

@@ -26,7 +26,9 @@ READINGS = {"pso": ({}, {"gbest_update": "asynchronous", "boundary": "mirror"}),
             "llso": ({"level_pool": [4, 6, 8, 10, 20]}, {"level_pool": [2, 3, 30],
                                                          "harmonised": True}),
             "tpcso": ({}, {"split": "resplit", "harmonised": True, "phase2_exemplar": "top_q_mean",
-                           "population_size": 61})}
+                           "population_size": 61}),
+            "lshade": ({}, {"archive_rate": 1.4, "memory_size": 2, "p_best": 0.3}),
+            "jso": ({}, {"p_direction": "increasing", "archive_rate": 2.0})}
 CASES = [(key, encoding, cost, fields) for key in ENTRIES
          for encoding in ("cartesian", "spherical") for cost in ("spso", "paper")
          for fields in READINGS[key]]
