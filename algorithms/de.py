@@ -141,13 +141,20 @@ def distinct_others(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
     Value j is drawn from the n - 1 - j candidates left, then shifted past the indices
     already taken (i and the earlier draws) in ascending order.
     """
-    taken = np.arange(n)[:, None]
+    out = np.empty((n, k), dtype=np.int64)
+    ascending = [np.arange(n)]  # the indices taken so far, a column each, in ascending order
     for j in range(k):  # k (= 3) draws, each vectorised over the population
         r = rng.integers(0, n - 1 - j, size=n)
-        for col in np.sort(taken, axis=1).T:  # ascending: each skip may expose the next
-            r = r + (r >= col)
-        taken = np.column_stack([taken, r])
-    return taken[:, 1:]
+        for col in ascending:  # ascending: each skip may expose the next
+            r += r >= col
+        out[:, j] = r
+        if j + 1 < k:  # r into the ascending columns (a min/max insertion, no sort)
+            carry, merged = r, []
+            for col in ascending:
+                merged.append(np.minimum(col, carry))
+                carry = np.maximum(col, carry)
+            ascending = [*merged, carry]
+    return out
 
 
 def draw_generation(params: Params, n: int, dim: int,

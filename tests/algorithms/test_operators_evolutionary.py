@@ -330,3 +330,22 @@ def test_evaluation_counts_at_paper_settings(name: str) -> None:
     assert result.evaluations == 75_500 and result.iterations == 150
     np.testing.assert_array_equal(np.diff(result.curve["evaluations"]), np.full(150, 500))
     assert result.evaluations_discarded == 0 or name == "de"   # DE's in-place speculation
+
+
+def test_distinct_others_shifts_each_draw_past_the_taken_indices_in_order() -> None:
+    # the vectorised draw against the rule row by row: value j from the n - 1 - j left,
+    # shifted past i and the earlier donors, smallest first
+    n, k = 9, 3
+    rng, reference = np.random.default_rng(8), np.random.default_rng(8)
+    for _ in range(20):
+        found = de.distinct_others(rng, n, k)
+        raw = [reference.integers(0, n - 1 - j, size=n) for j in range(k)]
+        for i in range(n):
+            taken = [i]
+            for j in range(k):
+                value = int(raw[j][i])
+                for index in sorted(taken):
+                    value += value >= index
+                taken.append(value)
+            assert found[i].tolist() == taken[1:]
+    assert rng.bit_generator.state == reference.bit_generator.state
