@@ -30,7 +30,6 @@ from uavbench.algorithms.base import (
     evolve,
     first_best,
     improve_personal_best,
-    stable_order,
     uniform_in_box,
 )
 from uavbench.algorithms.de import binomial_mask, distinct_others, trial_vectors
@@ -156,11 +155,11 @@ def improve(X: np.ndarray, Y: np.ndarray, Xp: np.ndarray, Jp: np.ndarray, f: np.
             move: bool) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, int]:
     """Candidates Y priced f: personal bests on strict improvement (eq. 19); with ``move``
     the improved rows of the positions X follow (the DE move, else None). Returns the new
-    (X, X_p, J_p) and the first row of least J_p (eqs. 11a, 12: ``stable_order(J_p)[0]``)."""
+    (X, X_p, J_p) and the first row of least J_p (eqs. 11a, 12: ``stable_order(J_p)[0]``,
+    found by ``first_best`` without the sort)."""
     accept = f < Jp
     Xp, Jp = improve_personal_best(Xp, Jp, Y, f)
-    return (np.where(accept[:, None], Y, X) if move else None), Xp, Jp, \
-        int(stable_order(Jp)[0])
+    return (np.where(accept[:, None], Y, X) if move else None), Xp, Jp, first_best(Jp)
 
 
 def cauchy_step(g: np.ndarray, scale: float, c: np.ndarray, lower: np.ndarray,
