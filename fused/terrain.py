@@ -1,22 +1,30 @@
-"""PSO's iterations on the terrain problem, compiled with its cost (``fused.FUSED``).
+"""PSO's and DE's iterations on the terrain problem, compiled with its cost (``fused.FUSED``).
 
 The synchronous update (eqs. 15-19 as matrix equations: PSO) and the asynchronous global
 best of the SPSO code (SPSO_MAIN.m: particle i moves with the best left by particles
 0..i-1, is priced at once, then updates its personal best and the global best, both strict
-"<"). Each particle is priced exactly once through the terrain problem's compiled cost
-(``problems.terrain.kernel.price_blocks``, what ``evaluate`` runs), so the asynchronous
-update discards no row, where the generic loop prices a tail of the swarm speculatively.
+"<"). A move reads only the particle's own rows and the attractor, so the asynchronous loop
+moves a block of particles with the present attractor and prices them in order up to the
+first that beats the global best (``kernel.price_until``); the particles after it get their
+pre-move rows back and move again with the new attractor. DE's in-place replacement
+(``algorithms/de.py``) prices its targets in exact groups (``de.exact_group_end``: no trial
+of a group reads a target of the same group). Each row is priced exactly once through the
+terrain problem's compiled cost (``problems.terrain.kernel``, what ``evaluate`` runs), so
+no row is discarded, where the generic loops price speculatively.
 
 numba keys its on-disk cache on the defining file alone, and these loops link the cost of
 ``problems/terrain/kernel.py`` into their machine code. So the cache is used only while this
 file is known to have been compiled against the cost's present source: ``cache_is_fresh``
 keeps the sha256 of both sources beside numba's cache and, when it changes, marks this file
 modified (its mtime: numba's documented trigger for recompiling a file's functions). Where
-the package cannot be written, the loops compile in each process instead.
+the package cannot be written, the loops compile in each process instead. The other fused
+modules, which call this file's helpers (``move_particle``, ``clip_one``, DE's draws), key
+theirs on all three sources (``linked_cache``).
 
-The numbers are the generic loop's (``algorithms/pso.py``): R1 then R2 drawn as
-``pso.draw_pair`` draws them (numba's ``Generator.random``, numpy's stream; the self-check
-of ``uavbench.numerics`` guards it), the move's float operations in numpy's order
+The numbers are the generic loops' (``algorithms/pso.py``, ``algorithms/de.py``): R1 then
+R2 drawn as ``pso.draw_pair`` draws them, DE's donors, beta and mask as
+``de.draw_generation`` does (numba's ``Generator.random`` and ``integers``, numpy's stream;
+the self-check of ``uavbench.numerics`` guards it), the float operations in numpy's order
 (``c1 * R1 * (Xp - X)`` is ``(c1 R1)(Xp - X)``; the clips are ``np.minimum(np.maximum(..))``,
 signed zeros and NaN included), and each row's cost is the one ``evaluate`` gives.
 """
@@ -320,10 +328,10 @@ def _de_run(X, J, best_x, best_f, scale_min, scale_range, rate, strict, lower, u
 
     Each generation's randoms first (``de_draws``), then the targets in exact groups
     (``de.exact_group_end``: no trial of a group reads a target of the same group, so its
-    trials are what the target-by-target loop builds): the group's mutants of eq. (D1)
-    clipped to the box and crossed with their targets, priced as one block, then selected
-    in order (strict "<" or "<=") with the best so far (strict "<"). Nothing is priced twice
-    and nothing is discarded."""
+    trials are what the target-by-target loop builds): the group's mutants clipped to the
+    box and crossed with their targets (docs/fidelity.md §D1), priced as one block, then
+    selected in order (strict "<" or "<=") with the best so far (strict "<"). Nothing is
+    priced twice and nothing is discarded."""
     (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
      zmin, zmax, cp) = kernel
     n, dim = X.shape
