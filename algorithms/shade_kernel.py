@@ -223,6 +223,33 @@ def ask_generation(rng, X: np.ndarray, fitness: np.ndarray, archive: np.ndarray,
 
 
 @njit(cache=True)
+def _kth_smallest(values: np.ndarray, k: int) -> float:
+    """The k-th smallest of ``values`` (0-based; no NaN): quickselect on a copy, the middle
+    entry as pivot, equal entries split between both sides (Hoare's partition)."""
+    a = values.copy()
+    lo, hi = 0, a.shape[0] - 1
+    while lo < hi:
+        pivot = a[(lo + hi) // 2]
+        i, j = lo, hi
+        while i <= j:
+            while a[i] < pivot:
+                i += 1
+            while a[j] > pivot:
+                j -= 1
+            if i <= j:
+                a[i], a[j] = a[j], a[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:  # between the two sides: equal to the pivot
+            return a[k]
+    return a[k]
+
+
+@njit(cache=True)
 def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
     """Which entries the first ``count`` of the stable ascending order (``base.stable_order``)
     holds, as a mask, without the sort: the entries below the count-th smallest value t,
@@ -234,10 +261,11 @@ def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
         return keep
     if count <= 0:
         return keep
-    t = np.partition(values, count - 1)[count - 1]
+    t = _kth_smallest(values, count - 1)
     ties = count
     for i in range(n):
-        ties -= values[i] < t
+        if values[i] < t:
+            ties -= 1
     for i in range(n):
         if values[i] < t:
             keep[i] = True
@@ -250,9 +278,30 @@ def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
 @njit(cache=True)
 def stable_head(values: np.ndarray, count: int) -> np.ndarray:
     """``base.stable_order(values)[:count]``: the ``count`` smallest (``stable_smallest``),
-    then sorted stably among themselves (a mergesort of those only)."""
-    head = np.flatnonzero(stable_smallest(values, count))
-    return head[np.argsort(values[head], kind="mergesort")]
+    in index order, then merge-sorted by value, bottom-up, the left one first on a tie."""
+    keep = stable_smallest(values, count)
+    src = np.empty(min(max(count, 0), values.shape[0]), dtype=np.int64)
+    m = 0
+    for i in range(values.shape[0]):
+        if keep[i]:
+            src[m] = i
+            m += 1
+    dst = np.empty_like(src)
+    width = 1
+    while width < m:
+        for lo in range(0, m, 2 * width):
+            mid, hi = min(lo + width, m), min(lo + 2 * width, m)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                if j < hi and (i >= mid or values[src[j]] < values[src[i]]):
+                    dst[k] = src[j]
+                    j += 1
+                else:
+                    dst[k] = src[i]
+                    i += 1
+        src, dst = dst, src
+        width *= 2
+    return src
 
 
 @njit(cache=True)
@@ -276,30 +325,33 @@ def tell_selection(U: np.ndarray, fitness: np.ndarray, X: np.ndarray, old: np.nd
     terminal, k, the first row of least cost among the trials)."""
     n, dim = X.shape
     # selection: u_i replaces x_i if f(u_i) <= f(x_i); a strict improvement is a success
-    success = np.flatnonzero(fitness < old)
-    won = success.shape[0]
-    Xn = np.empty((n, dim))
-    J = np.empty(n)
+    Xn, J = np.empty((n, dim)), np.empty(n)
+    success, won = np.empty(n, dtype=np.int64), 0
     for i in range(n):
-        if fitness[i] <= old[i]:
-            Xn[i] = U[i]
-            J[i] = fitness[i]
-        else:
-            Xn[i] = X[i]
-            J[i] = old[i]
+        replaced = fitness[i] <= old[i]
+        source = U[i] if replaced else X[i]
+        for d in range(dim):
+            Xn[i, d] = source[d]
+        J[i] = fitness[i] if replaced else old[i]
+        if fitness[i] < old[i]:
+            success[won] = i
+            won += 1
     # the memory entry k from S_F, S_CR and the improvement weights (SHADE, L-SHADE, jSO)
     M_F, M_CR, term = memory_f.copy(), memory_cr.copy(), terminal.copy()
     if won:
-        weights = np.empty(won)
-        infinite = 0
+        weights, S_F, S_CR = np.empty(won), np.empty(won), np.empty(won)
+        infinite, top_cr = 0, CR[success[0]]
         for j in range(won):
-            if math.isinf(old[success[j]]) and math.isfinite(fitness[success[j]]):
+            i = success[j]
+            S_F[j], S_CR[j] = F[i], CR[i]
+            top_cr = max(top_cr, CR[i])
+            if math.isinf(old[i]) and math.isfinite(fitness[i]):
                 infinite += 1
         if infinite:  # the infinite improvements share the weight (shade.improvement_weights)
             for j in range(won):
-                f_old, f_new = old[success[j]], fitness[success[j]]
-                weights[j] = (1.0 if math.isinf(f_old) and math.isfinite(f_new) else 0.0) \
-                    / infinite
+                i = success[j]
+                weights[j] = (1.0 if math.isinf(old[i]) and math.isfinite(fitness[i])
+                              else 0.0) / infinite
         else:
             delta = np.empty(won)
             for j in range(won):
@@ -307,13 +359,12 @@ def tell_selection(U: np.ndarray, fitness: np.ndarray, X: np.ndarray, old: np.nd
             total = pairwise_sum(delta)
             for j in range(won):
                 weights[j] = delta[j] / total
-        S_F, S_CR = F[success], CR[success]
         k = slot
         square, plain = _lehmer(S_F, weights)
         new_f = square / plain
         M_F[k] = (new_f + M_F[k]) / 2.0 if averaged else new_f
         square, plain = _lehmer(S_CR, weights)
-        if term[k] or S_CR.max() == 0.0 or plain == 0.0:
+        if term[k] or top_cr == 0.0 or plain == 0.0:
             term[k] = True
         else:
             new_cr = square / plain
@@ -327,8 +378,15 @@ def tell_selection(U: np.ndarray, fitness: np.ndarray, X: np.ndarray, old: np.nd
             first = i
     # LPSR: the N_{G+1} best (ties: the later ones deleted), in their order
     if n_next < n:
-        keep = np.flatnonzero(stable_smallest(J, n_next))
-        Xn, J = Xn[keep], J[keep]
+        keep = stable_smallest(J, n_next)
+        Xk, Jk, row = np.empty((n_next, dim)), np.empty(n_next), 0
+        for i in range(n):
+            if keep[i]:
+                for d in range(dim):
+                    Xk[row, d] = Xn[i, d]
+                Jk[row] = J[i]
+                row += 1
+        Xn, J = Xk, Jk
     # the parents beaten strictly join the archive; |A| = round(r_arc N): random deletion,
     # the rows of the smallest keys kept in their order
     held = archive.shape[0]

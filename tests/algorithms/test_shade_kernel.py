@@ -135,6 +135,13 @@ def test_the_stable_head_is_the_stable_order():
             mask[order[:count]] = True
             assert np.array_equal(shade_kernel.stable_smallest(values, count), mask)
             assert np.array_equal(shade_kernel.stable_head(values, count), order[:count])
+    # long arrays: sorted, reversed, all equal, all infinite, few values, distinct
+    for values in (np.arange(3000.0), np.arange(3000.0)[::-1].copy(), np.ones(2000),
+                   np.full(1500, np.inf), rng.integers(0, 3, 2500).astype(float),
+                   rng.random(2999)):
+        order = stable_order(values)
+        for count in (1, 2, 17, values.shape[0] // 3, values.shape[0] - 1):
+            assert np.array_equal(shade_kernel.stable_head(values, count), order[:count])
 
 
 def test_kernels_off_takes_numpys_path(monkeypatch):
