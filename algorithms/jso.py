@@ -110,10 +110,16 @@ def clamp_by_stage(F: np.ndarray, CR: np.ndarray, spent: float) -> tuple[np.ndar
 def stage_values(spent: float) -> tuple[float, float, float]:
     """``clamp_by_stage``'s and ``weighted_scale``'s numbers at ``spent``: (the CR_i floor,
     the F_i cap, the F_w factor), -inf and +inf where no clamp applies (jSO)."""
-    floor = next((value for stop, value in CR_FLOORS if spent < stop), -math.inf)
-    cap = F_CAP[1] if spent < F_CAP[0] else math.inf
-    factor = next((value for stop, value in FW_STAGES if spent < stop), FW_LATE)
-    return floor, cap, factor
+    floor, factor = -math.inf, FW_LATE
+    for stop, value in CR_FLOORS:
+        if spent < stop:
+            floor = value
+            break
+    for stop, value in FW_STAGES:
+        if spent < stop:
+            factor = value
+            break
+    return floor, F_CAP[1] if spent < F_CAP[0] else math.inf, factor
 
 
 def init(params: Params, lower: np.ndarray, upper: np.ndarray,

@@ -88,9 +88,9 @@ def check_population(owner: str, population_size: object, min_population_size: i
 def progress(evaluations: int, iteration: int, max_evaluations: int | None,
              iterations: int | None) -> float:
     """The fraction of the run spent, nfe / max_nfe or g / G (the larger), capped at 1."""
-    spent = [evaluations / max_evaluations] if max_evaluations else []
-    spent += [iteration / iterations] if iterations else []
-    return min(1.0, max(spent))
+    if max_evaluations and iterations:
+        return min(1.0, max(evaluations / max_evaluations, iteration / iterations))
+    return min(1.0, evaluations / max_evaluations if max_evaluations else iteration / iterations)
 
 
 def round_half_up(x: float) -> int:
