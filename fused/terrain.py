@@ -105,9 +105,13 @@ def clip_one(x, lo, hi):
     return y if (y != y) | (y < hi) else hi
 
 
-@njit(cache=CACHE)
+@njit(cache=CACHE, inline="always")  # inlined: the coordinates loop vectorises in its callers
 def move_particle(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mirror, i):
-    """Particle i's move in place, eqs. (15)-(18); False if a coordinate is not finite."""
+    """Particle i's move in place, eqs. (15)-(18); False if a coordinate is not finite.
+
+    Written without a branch in the coordinates' loop (selects, and the finite test
+    accumulated), which the compiler can vectorise: the same values as the tests it
+    replaces."""
     finite = True
     for d in range(X.shape[1]):
         xi = X[i, d]
@@ -117,11 +121,11 @@ def move_particle(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mi
         v = clip_one(v, -vmax[d], vmax[d])
         # position update, eq. (17); bounds, eq. (18) ("mirror": negate v when outside)
         xn = xi + v
-        if mirror and (xn < lower[d] or xn > upper[d]):
-            v = -v
+        if mirror:
+            v = -v if (xn < lower[d]) | (xn > upper[d]) else v
         xn = clip_one(xn, lower[d], upper[d])
         V[i, d], X[i, d] = v, xn
-        finite = finite and np.isfinite(xn)
+        finite &= np.isfinite(xn)
     return finite
 
 
