@@ -14,7 +14,9 @@ Three exact shortcuts keep it fast:
 - ``full=False`` (``evaluate``) stops a path at its first infinite term of non-zero weight,
   since its cost is +inf whatever follows; ``full=True`` (``terms``) computes every term.
 
-The output ``out`` is (N, 5): cost, then the variant's four terms in order.
+The output ``out`` is (N, 5): cost, then the variant's four terms in order. The compiled
+functions take the DEM as a pair (float32, float64), one of them empty (``dem_pair``): one
+numba type, so each is compiled once whichever dtype holds the map.
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ BLOCK = 32  # rows decoded and priced together: the block's path and work arrays
 
 @njit(cache=True)
 def _ground(H: np.ndarray, x: float, y: float) -> tuple[float, bool]:
-    """H[round(y)-1, round(x)-1] with MATLAB rounding; (0, False) off the map or for NaN."""
+    """H[round(y)-1, round(x)-1] with MATLAB rounding; (0, False) off the map or for NaN.
+    H is one array of the DEM pair (``kernel_dem``)."""
     nrows, ncols = H.shape
     if not (x >= 0.5 and x < ncols + 0.5 and y >= 0.5 and y < nrows + 0.5):
         return 0.0, False
@@ -85,15 +88,21 @@ def _segments(x, y, z, H, first, work) -> None:
 
     One call for all the rows a kernel prices: a helper called once per row, with the
     scratch arrays as arguments, would count references to each of them on every call
-    (numba's atomic increments, about a sixth of a row's time)."""
+    (numba's atomic increments, about a sixth of a row's time). ``H`` is the DEM pair
+    (``kernel_dem``): its float32 array where that one holds the map, else its float64."""
     a, dx, dy, da, nxy, k_in, k_out, on_map = work
+    H32, H64 = H
+    narrow = H32.shape[0] > 0
     n_pts = x.shape[1]
     n_seg = n_pts - 1
     for n in range(first, x.shape[0]):
         # absolute altitude a = z + ground(x, y) (docs/fidelity.md §P4)
         inside = True
         for p in range(n_pts):
-            g, ok = _ground(H, x[n, p], y[n, p])
+            if narrow:
+                g, ok = _ground(H32, x[n, p], y[n, p])
+            else:
+                g, ok = _ground(H64, x[n, p], y[n, p])
             inside = inside and ok
             a[n, p] = z[n, p] + g
         on_map[n] = inside
@@ -158,7 +167,7 @@ def spso_kernel(x, y, z, H, threats, zmin, zmax, w_length, w_threat, w_altitude,
     """The reference cost (MyCost.m) of N paths: out[n] = cost, J1, J2, J3, J4, in blocks
     of ``BLOCK`` paths with one set of work arrays (each path is priced alone)."""
     n = x.shape[0]
-    work = scratch(min(n, BLOCK), x.shape[1])
+    work = scratch(BLOCK, x.shape[1])  # block_scratch's size: one compiled scratch
     tan_turn, tan_climb = _tan_below(turning_max), _tan_below(climb_max)
     for b in range(0, n, BLOCK):
         e = min(n, b + BLOCK)
@@ -250,7 +259,7 @@ def paper_kernel(x, y, z, H, threats, zmin, zmax, w_safety, w_travel, w_altitude
     """Eqs. (22)-(28) for N paths: out[n] = J_s, F_sa, F_tr, F_ac, F_sm, in blocks of
     ``BLOCK`` paths with one set of work arrays (each path is priced alone)."""
     n = x.shape[0]
-    work = scratch(min(n, BLOCK), x.shape[1])
+    work = scratch(BLOCK, x.shape[1])  # block_scratch's size: one compiled scratch
     for b in range(0, n, BLOCK):
         e = min(n, b + BLOCK)
         paper_rows(x[b:e], y[b:e], z[b:e], H, threats, zmin, zmax, w_safety, w_travel,
@@ -327,7 +336,7 @@ def fused_terms(variant: str, x: np.ndarray, y: np.ndarray, z: np.ndarray, H: np
     With ``full=False`` only column 0 is meaningful for infeasible rows (their cost is +inf).
     """
     x, y, z = (np.ascontiguousarray(v, dtype=np.float64) for v in (x, y, z))
-    H = np.ascontiguousarray(H, dtype=np.float64)
+    H = dem_pair(np.ascontiguousarray(H, dtype=np.float64))  # the kernels' one DEM type
     threats = np.ascontiguousarray(threats, dtype=np.float64).reshape(-1, 3)
     out = np.zeros((x.shape[0], 5))
     zmin, zmax = float(z_bounds[0]), float(z_bounds[1])
@@ -517,15 +526,35 @@ def cost_swarm(X: np.ndarray, costs: np.ndarray, spherical: bool, start: np.ndar
 def price_blocks(X: np.ndarray, costs: np.ndarray, x: np.ndarray, y: np.ndarray,
                  z: np.ndarray, out: np.ndarray, work: tuple, spherical: bool,
                  start: np.ndarray, end: np.ndarray, ncols: float, nrows: float, zlo: float,
-                 zhi: float, azimuth_from_y: bool, variant: int, H: np.ndarray,
+                 zhi: float, azimuth_from_y: bool, variant: int, H: tuple,
                  threats: np.ndarray, zmin: float, zmax: float, cp: np.ndarray) -> None:
     """``cost_swarm``'s blocks, ``price_rows`` on each block of rows: costs[n] for every row
-    of X, with the scratch x, y, z, out, work of ``block_scratch``."""
+    of X, with the scratch x, y, z, out, work of ``block_scratch``.
+
+    ``price_rows``' steps written out here, one level of inlining deep: the decoding
+    (``decode_rows``), the variant's rows (``price_until``'s call, ``full=False``, from the
+    first row, no stop), then the costs. The same calls in the same order, so the same
+    numbers; numba copies an inlined function's whole body, with every function already
+    inlined into it, once per level (``inline="always"``), so the four nested levels of
+    ``price_rows`` cost several times the compile of this one."""
     for b in range(0, X.shape[0], BLOCK):
         m = min(BLOCK, X.shape[0] - b)
-        price_rows(X[b:b + m], costs[b:b + m], x[:m], y[:m], z[:m], out[:m], work, spherical,
-                   start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-                   zmin, zmax, cp)
+        Xb, xb, yb, zb, ob = X[b:b + m], x[:m], y[:m], z[:m], out[:m]
+        # the rows decoded into whole paths (decode_rows)
+        if spherical:
+            spherical_paths_kernel(Xb, start, end, ncols, nrows, zlo, zhi, azimuth_from_y,
+                                   xb, yb, zb)
+        else:
+            cartesian_paths(Xb, start, end, xb, yb, zb)
+        # priced by the variant's kernel (price_until from row 0, no stop)
+        if variant == 0:
+            spso_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                      cp[5], cp[6], cp[7], cp[8], cp[9], False, ob, work, 0, -INF)
+        else:
+            paper_rows(xb, yb, zb, H, threats, zmin, zmax, cp[0], cp[1], cp[2], cp[3], cp[4],
+                       cp[5], cp[6], False, ob, work, 0, -INF)
+        for i in range(m):
+            costs[b + i] = ob[i, 0]
 
 
 def compact_dem(H: np.ndarray) -> np.ndarray:
@@ -537,21 +566,56 @@ def compact_dem(H: np.ndarray) -> np.ndarray:
     A read-only array that owns its data (the loader's shared DEMs, which nobody may modify:
     ``dem._cached_load``) is converted once while it lives, not once per problem (1.6 ms a
     run on s1, 2-3 % of it); any other array each time."""
+    return _compact_and_pair(H)[0]
+
+
+def kernel_dem(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dem_pair(compact_dem(H))``, the DEM of ``row_kernel``: a shared DEM's (see
+    ``compact_dem``) is built once while it lives, so the problems on it share one."""
+    return _compact_and_pair(H)[1]
+
+
+def dem_pair(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The DEM as every compiled function takes it: (float32, float64), H (float32 or
+    float64, C-contiguous) in its own slot and an empty (0, 0) array in the other, both
+    read-only (H's through a view: the caller's array keeps its flags).
+
+    One numba type whatever the DEM's dtype: a float32 array and a float64 one are two
+    types, and every compiled function they reach (the cost, each fused loop) would be
+    compiled once for each. The lookups read the slot that holds the map (``_segments``)
+    and return the same float64 values."""
+    view = H.view()
+    view.setflags(write=False)
+    if H.dtype == np.float32:
+        return view, _NO_F64
+    if H.dtype == np.float64:
+        return _NO_F32, view
+    raise ValueError(f"DEM: dtype must be float32 or float64, got {H.dtype}")
+
+
+_NO_F32, _NO_F64 = np.empty((0, 0), np.float32), np.empty((0, 0), np.float64)
+_NO_F32.setflags(write=False)
+_NO_F64.setflags(write=False)
+
+
+def _compact_and_pair(H: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """``compact_dem(H)`` and its ``dem_pair``, kept while a shared DEM lives."""
     shared = not H.flags.writeable and H.base is None if isinstance(H, np.ndarray) else False
     if shared:
         known = _COMPACT.get(id(H))
         if known is not None and known[0]() is H:
             return known[1]
     compact = _compact(H)
-    if shared:
-        for key in [k for k, (ref, _) in _COMPACT.items() if ref() is None]:
-            del _COMPACT[key]  # arrays that died
-        compact.setflags(write=False)  # shared by every problem on this DEM
-        _COMPACT[id(H)] = (weakref.ref(H), compact)
-    return compact
+    if not shared:
+        return compact, dem_pair(compact)
+    for key in [k for k, (ref, _) in _COMPACT.items() if ref() is None]:
+        del _COMPACT[key]  # arrays that died
+    compact.setflags(write=False)  # shared by every problem on this DEM
+    _COMPACT[id(H)] = (weakref.ref(H), (compact, dem_pair(compact)))
+    return _COMPACT[id(H)][1]
 
 
-_COMPACT: dict[int, tuple[weakref.ref, np.ndarray]] = {}
+_COMPACT: dict[int, tuple[weakref.ref, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]]] = {}
 
 
 def _compact(H: np.ndarray) -> np.ndarray:
@@ -563,7 +627,8 @@ def _compact(H: np.ndarray) -> np.ndarray:
 
 
 def row_kernel(problem) -> tuple:
-    """The arguments of ``price_rows`` after its scratch arrays, for a ``TerrainProblem``."""
+    """The arguments of ``price_rows`` after its scratch arrays, for a ``TerrainProblem``;
+    its DEM as the pair of ``kernel_dem`` (one compiled type for float32 and float64 maps)."""
     encoding, p = problem.encoding, problem.cost_params
     if problem.cost == "spso":
         cp = [p.w_length, p.w_threat, p.w_altitude, p.w_smooth, p.drone_size,
@@ -579,6 +644,6 @@ def row_kernel(problem) -> tuple:
             np.asarray(problem.scenario.end, dtype=np.float64), float(problem.dem.shape[1]),
             float(problem.dem.shape[0]), float(zlo), float(zhi),
             bool(getattr(encoding, "azimuth_from_y", False)), 0 if problem.cost == "spso" else 1,
-            compact_dem(problem.dem),
+            kernel_dem(problem.dem),
             np.ascontiguousarray(problem.scenario.threats, dtype=np.float64).reshape(-1, 3),
             float(zmin), float(zmax), np.asarray(cp, dtype=np.float64))

@@ -81,8 +81,11 @@ def test_a_shared_read_only_dem_is_converted_once_and_any_other_each_time():
 @pytest.mark.parametrize("encoding", ["cartesian", "spherical"])
 def test_a_float32_dem_prices_as_the_float64_one(encoding):
     problem = build_problem({**read_config("e1"), "encoding": encoding})
+    from uavbench.problems.terrain.kernel import dem_pair
+
     args = problem._kernel_args()
-    assert args[9].dtype == np.float32  # the embedded DEM's heights are float32 exactly
+    narrow, wide = args[9]  # the DEM pair: the embedded DEM's heights are float32 exactly
+    assert narrow.dtype == np.float32 and narrow.size and not wide.size
     lower, upper = problem.bounds
     rng = np.random.default_rng(5)
     pso = get_algorithm("pso")  # a feasible path, and paths around it
@@ -90,7 +93,9 @@ def test_a_float32_dem_prices_as_the_float64_one(encoding):
                max_redraws=100).best_x
     X = np.clip(best + (upper - lower) * rng.normal(0, 0.002, (300, problem.dim)), lower, upper)
     compact = problem.evaluate(X)
-    problem._args = args[:9] + (np.ascontiguousarray(problem.dem, dtype=np.float64),) + args[10:]
+    wide = dem_pair(np.ascontiguousarray(problem.dem, dtype=np.float64))
+    assert wide[1].dtype == np.float64 and not wide[0].size
+    problem._args = args[:9] + (wide,) + args[10:]
     assert np.array_equal(problem.evaluate(X), compact)
     assert np.isfinite(compact).any()  # some rows priced through every term
 
