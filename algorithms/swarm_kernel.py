@@ -4,13 +4,15 @@
 ``llso.learn`` and ``tpcso.learn`` call these through ``base.swarm_kernels()`` when
 ``uavbench.numerics.kernels_enabled()`` (the learners, which draw, also when
 ``draws_agree()``); otherwise (``UAVBENCH_KERNELS=off``) their numpy lines run. The fused
-loops of ``uavbench.fused.terrain_swarm`` call the same functions. Problem-agnostic: an
-algorithm never sees a problem.
+loops of ``uavbench.fused.terrain_swarm`` call the same functions, and the whole of
+LL-PSO's and TPCSO's generations (``shuffle``, ``level_weights``, ``roulette_index``,
+``phase_targets``, ``compete_pairs``). Problem-agnostic: an algorithm never sees a problem.
 
 The draws are numpy's calls in numpy's order, each as numpy draws it: r1, r2, r3 as one
 ``random((3, m, D))`` (the numbers of three calls in turn), LL-PSO's exemplars as
-``integers`` of a size, or one ``integers`` a learner where numpy's bound is an array (its
-elements are drawn in turn, an empty range drawing nothing, as the scalar call does).
+``integers`` of a size (where numpy's bound is an array, one call per level: numpy draws
+its elements in turn, an empty range drawing nothing), a permutation as numpy's shuffle
+draws it (32-bit ``integers`` masked and redrawn), the roulette's ``random()``.
 
 Bit for bit with the numpy path, because every float operation is numpy's, in its order:
 
@@ -24,7 +26,11 @@ Bit for bit with the numpy path, because every float operation is numpy's, in it
   weights' sum as ``np.sum`` (0 + numpy's pairwise sum with eight accumulators), the rows
   in order as ``weighted_rows``. These reductions are numpy's build's, not IEEE's, so
   ``weiszfeld_agrees`` compares the compiled step with numpy's once per process; on a
-  mismatch (another numpy build or CPU family) one warning line, and numpy's path.
+  mismatch (another numpy build or CPU family) one warning line, and numpy's path;
+- TPCSO's means are numpy's axis-0 sums (0 + the rows in order, for two or more columns;
+  ``means_agree``), LL-PSO's level weights the C library's exp of each item (numba's
+  ``math.exp`` calls it) over numpy's sum; ``draws_and_rules_agree`` checks these rules and
+  the permutations against numpy and ``llso`` once per process.
 
 No ``fastmath``: numba neither fuses a product into an add nor reorders a sum.
 """
@@ -40,6 +46,8 @@ from numba import njit
 
 BLOCK = 128                 # numpy's pairwise summation: blocks of up to 128, 8 accumulators
 _AGREES: list[bool] = []    # the Weiszfeld self-check's verdict, once per process
+_MEANS: list[bool] = []     # the row means' self-check verdict, once per process
+_RULES: list[bool] = []     # the permutations' and roulette's self-check verdict
 SELF_CHECK_SEED = 36        # the self-check's inputs
 
 
@@ -83,23 +91,60 @@ def pso_move(X: np.ndarray, V: np.ndarray, Xp: np.ndarray, R1: np.ndarray, R2: n
 
 
 @njit(cache=True)
+def learner_row(X: np.ndarray, V: np.ndarray, i: int, a: int, y: np.ndarray, R: np.ndarray,
+                r: int, w: float, phi: float, lower: np.ndarray, upper: np.ndarray,
+                out: np.ndarray) -> bool:
+    """Learner i (R's row r): v <- ((w r1) v + r2 (x_a - x)) + (phi r3)(y - x) into V[i],
+    clip(x + v) into ``out``; y is LL-PSO's second exemplar or TPCSO's attractor a_k.
+    False when a new coordinate is not finite."""
+    finite = True
+    for d in range(X.shape[1]):
+        x = X[i, d]
+        v = (w * R[0, r, d]) * V[i, d] + R[1, r, d] * (X[a, d] - x) \
+            + (phi * R[2, r, d]) * (y[d] - x)
+        V[i, d] = v
+        out[d] = clip(x + v, lower[d], upper[d])
+        finite = finite and np.isfinite(out[d])
+    return finite
+
+
+@njit(cache=True)
+def level_of(r: int, size: int, nl: int) -> int:
+    """The level (1-based) of the learner at rank LS + r: min(rank // LS, NL - 1) + 1."""
+    return min((size + r) // size, nl - 1) + 1
+
+
+@njit(cache=True)
+def _per_level(m: int, size: int, nl: int, shift: int, rng: np.random.Generator) -> np.ndarray:
+    """numpy's ``integers(0, max(level - shift, 1))`` over the m learners' levels: one
+    ``integers`` of a size per level (ranks r..e-1 share it), in rank order."""
+    out = np.empty(m, np.int64)
+    r = 0
+    while r < m:
+        level, e = level_of(r, size, nl), r + 1
+        while e < m and level_of(e, size, nl) == level:
+            e += 1
+        out[r:e] = rng.integers(0, max(level - shift, 1), e - r)
+        r = e
+    return out
+
+
+@njit(cache=True)
 def exemplar_draws(m: int, size: int, nl: int,
                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``llso.exemplar_ranks`` for the m = n - LS learners of ranks LS.., level
-    min(rank // LS, NL - 1) + 1: the same draws (q1, q2, then l1 and l2 one per learner,
-    an empty range drawing nothing, then m1, m2) and the ranks (k1, k2)."""
+    """``llso.exemplar_ranks`` for the m = n - LS learners of ranks LS..: the same draws and
+    ranks (k1, k2). q1, q2, m1, m2 are ``integers`` of a size; l1 and l2, numpy's draws
+    with one bound a learner (element by element, an empty range drawing nothing), are one
+    ``integers`` of a size per level, whose learners share the bound."""
     q1 = rng.integers(0, size, m)
     q2 = rng.integers(0, size - 1, m)
-    l1, l2 = np.empty(m, np.int64), np.empty(m, np.int64)
-    for r in range(m):
-        l1[r] = rng.integers(0, max(min((size + r) // size, nl - 1), 1))
-    for r in range(m):
-        l2[r] = rng.integers(0, max(min((size + r) // size, nl - 1) - 1, 1))
+    l1 = _per_level(m, size, nl, 1, rng)
+    l2 = _per_level(m, size, nl, 2, rng)
     m1 = rng.integers(0, size, m)
     m2 = rng.integers(0, size, m)
     k1, k2 = np.empty(m, np.int64), np.empty(m, np.int64)
     for r in range(m):
-        if min((size + r) // size, nl - 1) + 1 == 2:  # two distinct particles of level 1
+        if level_of(r, size, nl) == 2:  # two distinct particles of level 1, the better first
             q = q2[r] + (1 if q2[r] >= q1[r] else 0)
             k1[r], k2[r] = min(q1[r], q), max(q1[r], q)
         else:  # one particle of each of two distinct better levels a < b
@@ -114,24 +159,100 @@ def level_learn_into(X: np.ndarray, V: np.ndarray, order: np.ndarray, size: int,
                      w: float, phi: float, lower: np.ndarray, upper: np.ndarray,
                      rng: np.random.Generator, X_out: np.ndarray) -> bool:
     """``llso.learn`` after the order: its draws (the exemplars, then r1, r2, r3 in one
-    ``random`` call) and its update of the learners order[LS:], in place: their rows of V,
-    their new positions into X_out (m, D), exemplars read from X as it is. False when a
-    new coordinate is not finite."""
-    m, dim = X.shape[0] - size, X.shape[1]
+    ``random`` call) and the learners order[LS:] moved, in place: their rows of V, their
+    new positions into X_out (m, D), exemplars read from X as it is. False when a new
+    coordinate is not finite."""
+    m = X.shape[0] - size
     k1, k2 = exemplar_draws(m, size, nl, rng)
-    R = rng.random((3, m, dim))
+    R = rng.random((3, m, X.shape[1]))
     finite = True
     for r in range(m):
-        i, a, b = order[size + r], order[k1[r]], order[k2[r]]
-        for d in range(dim):
-            x = X[i, d]
-            # v <- ((w r1) v + r2 (x_k1 - x)) + (phi r3)(x_k2 - x); x <- clip(x + v)
-            v = (w * R[0, r, d]) * V[i, d] + R[1, r, d] * (X[a, d] - x) \
-                + (phi * R[2, r, d]) * (X[b, d] - x)
-            V[i, d] = v
-            X_out[r, d] = clip(x + v, lower[d], upper[d])
-            finite = finite and np.isfinite(X_out[r, d])
+        finite = learner_row(X, V, order[size + r], order[k1[r]], X[order[k2[r]]], R, r, w,
+                             phi, lower, upper, X_out[r]) and finite
     return finite
+
+
+@njit(cache=True)
+def compete_pairs(perm0: np.ndarray, perm1: np.ndarray,
+                  fitness: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """``tpcso.pairs`` from the halves' permutations (numpy's draws): in each, the first
+    half of the shuffled members meets the second (one left out if odd), the first the
+    loser only if its cost is strictly larger; (winners, losers, half 1's count)."""
+    split = perm0.shape[0] // 2
+    m = split + perm1.shape[0] // 2
+    win, lose = np.empty(m, np.int64), np.empty(m, np.int64)
+    r = 0
+    for perm in (perm0, perm1):
+        half = perm.shape[0] // 2
+        for j in range(half):
+            first, second = perm[j], perm[half + j]
+            if fitness[first] > fitness[second]:
+                win[r], lose[r] = second, first
+            else:
+                win[r], lose[r] = first, second
+            r += 1
+    return win, lose, split
+
+
+@njit(cache=True)
+def rows_mean(X: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """X[rows].mean(axis=0) into ``out`` for two or more columns, as numpy computes it:
+    each column 0 + the rows added in order (numpy's axis-0 sum of a C array; a single
+    column would be a pairwise sum), over the count."""
+    out[:] = 0.0
+    for r in range(rows.shape[0]):  # row by row: each column's sum in the rows' order
+        for d in range(X.shape[1]):
+            out[d] = out[d] + X[rows[r], d]
+    for d in range(X.shape[1]):
+        out[d] = out[d] / rows.shape[0]
+
+
+TOP_Q, OTHER_BEST = 0, 1  # phase_targets' phase-2 exemplars (tpcso.Params.phase2_exemplar)
+
+
+@njit(cache=True)
+def phase_targets(X: np.ndarray, fitness: np.ndarray, half0: np.ndarray, half1: np.ndarray,
+                  best_x: np.ndarray, current: int, exemplar: int, q: int) -> np.ndarray:
+    """``tpcso.phase_attractors`` (2, D): phase 1 each half's mean, phase 3 X_G twice,
+    phase 2 the other half's best (``OTHER_BEST``) or the mean of each half's q best by a
+    stable sort (``TOP_Q``; q = 1: the mean of the two bests)."""
+    out = np.empty((2, X.shape[1]))
+    if current == 1:
+        rows_mean(X, half0, out[0])
+        rows_mean(X, half1, out[1])
+    elif current == 3:
+        out[0, :] = best_x
+        out[1, :] = best_x
+    else:
+        ranked0 = half0[np.argsort(fitness[half0], kind="mergesort")]
+        ranked1 = half1[np.argsort(fitness[half1], kind="mergesort")]
+        if exemplar == OTHER_BEST:
+            out[0, :] = X[ranked1[0]]
+            out[1, :] = X[ranked0[0]]
+        else:
+            rows_mean(X, np.concatenate((ranked0[:q], ranked1[:q])), out[0])
+            out[1, :] = out[0]
+    return out
+
+
+def means_agree() -> bool:
+    """Whether ``rows_mean`` gives numpy's ``X[rows].mean(axis=0)`` here, on a fixed set of
+    arrays: checked once per process; on a mismatch one warning line, and False (the
+    caller keeps numpy's means)."""
+    if not _MEANS:
+        rng = np.random.default_rng(SELF_CHECK_SEED)
+        same = True
+        for n, dim in ((1, 2), (2, 3), (3, 2), (10, 30), (250, 30), (251, 60), (40, 7)):
+            X = rng.standard_normal((n + 5, dim)) * 10.0 ** rng.uniform(-6.0, 6.0, (n + 5, dim))
+            rows = np.sort(rng.permutation(n + 5)[:n])
+            out = np.empty(dim)
+            rows_mean(X, rows, out)
+            same = same and np.array_equal(out, X[rows].mean(axis=0))
+        if not same:
+            warnings.warn("uavbench: the compiled row means are not numpy's on this install; "
+                          "TPCSO's fused loop is off", RuntimeWarning, stacklevel=2)
+        _MEANS.append(same)
+    return _MEANS[0]
 
 
 @njit(cache=True)
@@ -142,20 +263,116 @@ def pair_learn_into(X: np.ndarray, V: np.ndarray, win: np.ndarray, lose: np.ndar
     learns from its winner and a_k (``targets[0]`` for the first ``split`` losers, half 1's,
     ``targets[1]`` after), in place: their rows of V, their new positions into X_out (m, D).
     False when a new coordinate is not finite."""
-    m, dim = lose.shape[0], X.shape[1]
-    R = rng.random((3, m, dim))
+    m = lose.shape[0]
+    R = rng.random((3, m, X.shape[1]))
     finite = True
     for r in range(m):
-        i, a, k = lose[r], win[r], 0 if r < split else 1
-        for d in range(dim):
-            x = X[i, d]
-            # v <- ((w r1) v + r2 (x_w - x)) + (phi r3)(a_k - x); x <- clip(x + v)
-            v = (w * R[0, r, d]) * V[i, d] + R[1, r, d] * (X[a, d] - x) \
-                + (phi * R[2, r, d]) * (targets[k, d] - x)
-            V[i, d] = v
-            X_out[r, d] = clip(x + v, lower[d], upper[d])
-            finite = finite and np.isfinite(X_out[r, d])
+        finite = learner_row(X, V, lose[r], win[r], targets[0 if r < split else 1], R, r, w,
+                             phi, lower, upper, X_out[r]) and finite
     return finite
+
+
+# ---- the draws and rules the fused loops take whole: numpy's shuffle, LL-PSO's roulette ----
+
+
+@njit(cache=True)
+def shuffle(a: np.ndarray, rng: np.random.Generator) -> None:
+    """``rng.shuffle(a)`` of a 1-D array below 2**32 items, in place, as numpy shuffles:
+    from the last item down to the second, item i swapped with a uniform j in 0..i, drawn
+    as numpy's ``random_interval`` draws it: the bit generator's next 32 bits
+    (``integers(0, 2**32)``) masked to the smallest all-ones mask >= i, redrawn while
+    above i. The 32-bit draws come in batches no longer than the swaps left (each swap
+    takes at least one), so no draw is taken that numpy would not take."""
+    bits = np.empty(0, np.int64)
+    used = 0
+    for i in range(a.shape[0] - 1, 0, -1):
+        mask = i
+        for shift in (1, 2, 4, 8, 16, 32):
+            mask |= mask >> shift
+        while True:
+            if used == bits.shape[0]:
+                bits = rng.integers(0, 4294967296, min(i, 64))
+                used = 0
+            j = bits[used] & mask
+            used += 1
+            if j <= i:
+                break
+        a[i], a[j] = a[j], a[i]
+
+
+@njit(cache=True)
+def level_weights(records: np.ndarray, pressure: float) -> np.ndarray:
+    """``llso.level_probabilities``: exp(pressure (r_k - max r)) by the C library's exp
+    (numba's ``math.exp`` calls it), over numpy's sum of them."""
+    top = records.max()
+    z = np.empty(records.shape[0])
+    for k in range(records.shape[0]):
+        z[k] = math.exp(pressure * (records[k] - top))
+    total = pairwise_sum(z)
+    for k in range(records.shape[0]):
+        z[k] = z[k] / total
+    return z
+
+
+@njit(cache=True)
+def roulette_index(p: np.ndarray, rng: np.random.Generator) -> int:
+    """``llso.roulette``: the first cumulative probability (np.cumsum's running sum) >=
+    (1 - r) times the last, r = ``rng.random()``; at most the last index."""
+    c = np.empty(p.shape[0])
+    c[0] = p[0]
+    for k in range(1, p.shape[0]):
+        c[k] = c[k - 1] + p[k]
+    target = (1.0 - rng.random()) * c[-1]
+    k = 0
+    while k < c.shape[0] and c[k] < target:  # np.searchsorted(c, target), side "left"
+        k += 1
+    return min(k, p.shape[0] - 1)
+
+
+@njit(cache=True)
+def relative_improvement(previous: float, current: float) -> float:
+    """``llso.relative_improvement``: |F_prev - f*| / |F_prev| and its inf and 1e-100 rules."""
+    if not np.isfinite(previous):
+        return 1.0 if np.isfinite(current) else 0.0
+    if abs(previous) < 1e-100:
+        return 1.0
+    return abs(previous - current) / abs(previous)
+
+
+def draws_and_rules_agree() -> bool:
+    """Whether ``shuffle`` draws numpy's permutations and ``level_weights``,
+    ``roulette_index`` and ``relative_improvement`` give ``llso``'s numbers here, on fixed
+    inputs and states: checked once per process; on a mismatch one warning line, and False
+    (the fused loops that need them decline: numpy's path)."""
+    if not _RULES:
+        from uavbench.algorithms import llso
+
+        same = True
+        for n in (1, 2, 3, 250, 251, 1000):  # permutations: values and the states after
+            ours, numpys = (np.random.default_rng(SELF_CHECK_SEED + n) for _ in range(2))
+            for _ in range(3):
+                a = np.arange(n) * 3
+                shuffle(a, ours)
+                same = same and np.array_equal(a, numpys.permutation(np.arange(n) * 3))
+            same = same and ours.bit_generator.state == numpys.bit_generator.state
+        rng = np.random.default_rng(SELF_CHECK_SEED)
+        ours, numpys = (np.random.default_rng(SELF_CHECK_SEED) for _ in range(2))
+        for _ in range(300):  # LL-PSO's records: roulettes and improvements
+            records = rng.random(int(rng.integers(1, 9))) ** 3
+            pressure = float(rng.uniform(0.0, 100.0))
+            p = level_weights(records, pressure)
+            same = same and np.array_equal(p, llso.level_probabilities(records, pressure))
+            same = same and roulette_index(p, ours) == llso.roulette(p, numpys)
+            a, b = (float(v) for v in rng.standard_normal(2) * 10.0 ** rng.uniform(-120, 3))
+            same = same and relative_improvement(a, b) == llso.relative_improvement(a, b)
+        for a, b in ((np.inf, np.inf), (np.inf, 2.0), (2.0, np.inf), (0.0, 1.0)):
+            same = same and relative_improvement(a, b) == llso.relative_improvement(a, b)
+        if not same:
+            warnings.warn("uavbench: the compiled permutations or LL-PSO's roulette are not "
+                          "numpy's on this install; their fused loops are off",
+                          RuntimeWarning, stacklevel=2)
+        _RULES.append(same)
+    return _RULES[0]
 
 
 # ---- Weiszfeld's iteration, eqs. (4), (13)-(14) ------------------------------------------

@@ -152,3 +152,69 @@ def test_fermat_weber_point_is_the_attractor(pool, start):
                                           state.attractor, start == "previous", 25,
                                           fwlpso._tolerance(state))
     assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 31, 64, 65, 250, 251, 1000, 4097])
+def test_shuffle_is_numpys_permutation(n):
+    for seed in range(4):
+        ours, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+        for rng in (ours, numpys):  # a state with a 32-bit half kept back
+            rng.integers(0, 5)
+        a = np.arange(n) * 7
+        swarm_kernel.shuffle(a, ours)
+        assert np.array_equal(a, numpys.permutation(np.arange(n) * 7))
+        assert ours.bit_generator.state == numpys.bit_generator.state
+
+
+def test_the_permutation_and_roulette_self_check_agrees_here():
+    assert swarm_kernel.draws_and_rules_agree()
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_roulette_and_records_are_llsos(seed):
+    rng = np.random.default_rng(seed)
+    records = rng.random(int(rng.integers(1, 9))) ** 2
+    records[rng.random(records.shape[0]) < 0.3] = 1.0  # ties at the maximum
+    pressure = float(rng.choice([0.0, 7.0, 60.0]))
+    p = swarm_kernel.level_weights(records, pressure)
+    assert np.array_equal(p, llso.level_probabilities(records, pressure))
+    ours, numpys = np.random.default_rng(seed), np.random.default_rng(seed)
+    assert [swarm_kernel.roulette_index(p, ours) for _ in range(50)] == \
+        [llso.roulette(p, numpys) for _ in range(50)]
+    for a, b in ((rng.normal(), rng.normal()), (1e-101, 3.0), (np.inf, 1.0), (np.inf, np.inf),
+                 (2.0, np.inf), (-4.0, -4.0)):
+        assert swarm_kernel.relative_improvement(a, b) == llso.relative_improvement(a, b)
+
+
+def test_row_means_are_numpys():
+    assert swarm_kernel.means_agree()
+    rng = np.random.default_rng(2)
+    for n, dim in ((1, 2), (2, 30), (250, 30), (251, 60), (7, 3)):
+        X = rng.standard_normal((n + 9, dim)) * 10.0 ** rng.uniform(-8, 8, (n + 9, dim))
+        rows = np.sort(rng.permutation(n + 9)[:n])
+        out = np.empty(dim)
+        swarm_kernel.rows_mean(X, rows, out)
+        assert np.array_equal(out, X[rows].mean(axis=0))
+
+
+@pytest.mark.parametrize("exemplar", ["mean_of_bests", "other_best", "top_q_mean"])
+@pytest.mark.parametrize("n", [60, 61])
+def test_phase_targets_and_pairs_are_tpcsos(exemplar, n):
+    params = tpcso.Params(population_size=n, iterations=30, phase2_exemplar=exemplar, top_q=4)
+    rng = np.random.default_rng(n)
+    state, X = tpcso.init(params, -np.ones(6), np.ones(6), rng)
+    fitness = rng.integers(0, 9, n).astype(float)  # ties: the stable order and the CSO rule
+    state = tpcso.tell(params, state, X, fitness)
+    half0, half1 = state.halves
+    code = swarm_kernel.OTHER_BEST if exemplar == "other_best" else swarm_kernel.TOP_Q
+    q = 1 if exemplar == "mean_of_bests" else 4
+    for current in (1, 2, 3):
+        want = tpcso.phase_attractors(params, state, current)
+        got = swarm_kernel.phase_targets(state.X, state.fitness, half0, half1, state.best_x,
+                                         current, code, q)
+        assert np.array_equal(got, want)
+    ours, numpys = np.random.default_rng(5), np.random.default_rng(5)
+    perms = [ours.permutation(h) for h in state.halves]
+    got = swarm_kernel.compete_pairs(*perms, state.fitness)
+    want = tpcso.pairs(state, numpys)
+    assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
