@@ -13,9 +13,17 @@ So the sweep, before its pool starts:
 - compiles (or loads from the cache) in its own process what the runs still to do use
   (``warm_up``): one short run per (optimizer, problem kind, encoding, parameter types) of
   those runs, a built-in optimizer's one iteration on the cell's own problem, or for a
-  plug-in optimizer only its problem's cost. Forked workers inherit what was compiled and
-  the problems built; other workers load the cache the warm-up wrote. The bar starts
-  after it, so its ETA is the runs' alone.
+  plug-in optimizer only its problem's cost, then the terms of one row (what a stored run
+  asks of its best). Instances of a kind that differ only by their data (their map, their
+  name) are one group: they run the same compiled code. Forked workers inherit what was
+  compiled and the problems built; other workers load the cache the warm-up wrote. The
+  bar starts after it, so its ETA is the runs' alone.
+
+The warm-up compiles in one process, not split over the workers: numba's on-disk cache is
+not safe for two processes compiling the same function at once (its index file is read,
+extended and written back unlocked, so two new signatures saved together can leave the
+index pointing one signature at the other's machine code; numba issue 4807 is open), and
+the groups of a sweep share most of their kernels (the problem's cost above all).
 
 Nothing the warm-up computes is stored, and it draws from its own generator: no run's
 numbers change. A warm-up that fails is left to the run itself to report.
@@ -235,7 +243,9 @@ def _group_key(spec: dict) -> str:
                       sort_keys=True, default=str)
 
 
-SKIPPED = ("name", "dem", "data_dir")  # problem fields that name an instance, not a code path
+# problem fields that name an instance, not a code path (the terrain kernels take every DEM
+# as one type: ``problems.terrain.kernel.dem_pair``)
+SKIPPED = ("name", "dem", "data_dir", "suite")
 
 
 def _switches(fields: dict, skipped: Sequence[str] = ()) -> dict:
@@ -246,7 +256,9 @@ def _switches(fields: dict, skipped: Sequence[str] = ()) -> dict:
 
 def _warm(spec: dict, builtin: bool) -> None:
     """One iteration of a built-in optimizer on the spec's problem; a plug-in's problem's
-    cost only (a plug-in's own code is run by its runs, and checked by ``check_reproducible``)."""
+    cost only (a plug-in's own code is run by its runs, and checked by ``check_reproducible``).
+    Then the terms of one row, as a stored run asks them of its best (``specs``): compiled
+    here once, not in each worker at the end of its first run."""
     from uavbench.algorithms import get_algorithm
     from uavbench.experiments.runner import Budget, run
     from uavbench.experiments.specs import cell_problem
@@ -255,12 +267,15 @@ def _warm(spec: dict, builtin: bool) -> None:
     rng = np.random.default_rng(0)
     if not builtin:
         lower, upper = (np.asarray(b, dtype=np.float64) for b in problem.bounds)
-        problem.evaluate(rng.uniform(lower, upper, size=(2, lower.size)))
-        return
-    algorithm = get_algorithm(spec["algorithm"])
-    evaluations = (spec.get("budget") or {}).get("evaluations")
-    run(algorithm, algorithm.Params(**spec["params"]), problem,
-        Budget(iterations=1, evaluations=evaluations), rng, 0)
+        X = rng.uniform(lower, upper, size=(2, lower.size))
+        problem.evaluate(X)
+        best = X[0]
+    else:
+        algorithm = get_algorithm(spec["algorithm"])
+        evaluations = (spec.get("budget") or {}).get("evaluations")
+        best = run(algorithm, algorithm.Params(**spec["params"]), problem,
+                   Budget(iterations=1, evaluations=evaluations), rng, 0).best_x
+    problem.terms(np.asarray(best, dtype=np.float64)[None, :])
 
 
 def _kind(spec: dict) -> str:

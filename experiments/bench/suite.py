@@ -319,33 +319,44 @@ def native_against_pycma(timed: list[Timed], pycma_specs: Sequence[dict]) -> Non
 
 def cold_and_warm(experiment: str) -> None:
     """The sweep ``experiment`` twice in fresh processes: an empty numba cache, then the
-    cache it left (each into a fresh results directory)."""
+    cache it left (each into a fresh results directory). Each one's wall, and its CPU time
+    (the sweep's and its workers' user + system): on a machine others load, the CPU ratio
+    is the steadier measure of what the compile costs."""
     print(f"(c) cold and warm start of `uavbench sweep experiment={experiment}` (a fresh process"
           " each, fresh results)")
     with tempfile.TemporaryDirectory() as cache:
-        walls, firsts = {}, {}
+        walls, cpus, firsts = {}, {}, {}
         for label in ("cold", "warm"):
             with tempfile.TemporaryDirectory() as results:
-                walls[label], firsts[label] = sweep_once(experiment, results, cache)
+                walls[label], cpus[label], firsts[label] = sweep_once(experiment, results, cache)
     print(f"  cold (empty NUMBA_CACHE_DIR): {walls['cold']:.1f} s; warm (the cache the cold one"
           f" left): {walls['warm']:.1f} s;\n  cold / warm: x{walls['cold'] / walls['warm']:.2f}")
+    print(f"  CPU time, the sweep and its workers: cold {cpus['cold']:.1f} s, warm "
+          f"{cpus['warm']:.1f} s, x{cpus['cold'] / max(cpus['warm'], 1e-9):.2f}")
     for label in ("cold", "warm"):
         print(f"  first line of the {label} sweep: {firsts[label]!r}")
     print()
 
 
-def sweep_once(experiment: str, results: str, cache: str) -> tuple[float, str]:
+def sweep_once(experiment: str, results: str, cache: str) -> tuple[float, float, str]:
+    """One sweep in a fresh process with ``cache`` as numba's cache: (wall s, CPU s of the
+    process and the workers it waited for, its first line)."""
+    import resource
+
     args = [sys.executable, "-m", "uavbench.experiments.sweep", f"experiment={experiment}",
             f"results_dir={results}", "progress=false"]
     env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     out = subprocess.run(args, cwd=results, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if out.returncode != 0:
         raise RuntimeError(f"bench --suite: the sweep {' '.join(args[2:])} failed:\n"
                            f"{out.stderr[-2000:]}")
     lines = (out.stdout + out.stderr).strip().splitlines()
-    return wall, lines[0] if lines else ""
+    return wall, cpu, lines[0] if lines else ""
 
 
 # ---- (d) ----------------------------------------------------------------------------------
