@@ -4,13 +4,14 @@ The synchronous update (eqs. 15-19 as matrix equations: PSO) and the asynchronou
 best of the SPSO code (SPSO_MAIN.m: particle i moves with the best left by particles
 0..i-1, is priced at once, then updates its personal best and the global best, both strict
 "<"). A move reads only the particle's own rows and the attractor, so the asynchronous loop
-moves a block of particles with the present attractor and prices them in order up to the
-first that beats the global best (``kernel.price_until``); the particles after it get their
-pre-move rows back and move again with the new attractor. DE's in-place replacement
+moves a block of particles with the present attractor and prices them together; the
+particles after the first that beats the global best get their pre-move rows back and move
+again with the new attractor. DE's in-place replacement
 (``algorithms/de.py``) prices its targets in exact groups (``de.exact_group_end``: no trial
 of a group reads a target of the same group). Each row is priced exactly once through the
-terrain problem's compiled cost (``problems.terrain.kernel``, what ``evaluate`` runs), so
-no row is discarded, where the generic loops price speculatively.
+terrain problem's compiled cost (``problems.terrain.kernel.price_blocks``, what
+``evaluate`` runs), and no counted row is discarded, where the generic loops price
+speculatively.
 
 numba keys its on-disk cache on the defining file alone, and these loops link the cost of
 ``problems/terrain/kernel.py`` into their machine code. So the cache is used only while this
@@ -41,14 +42,7 @@ from numba import njit
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
 from uavbench.problems.terrain import kernel as cost_kernel
-from uavbench.problems.terrain.kernel import (
-    BLOCK,
-    block_scratch,
-    decode_rows,
-    price_blocks,
-    price_until,
-    rows_finite,
-)
+from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks, rows_finite
 
 HERE = Path(__file__).resolve()
 LINKED = (HERE, Path(cost_kernel.__file__).resolve())  # the sources this file's loops link
@@ -143,8 +137,8 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
         R = rng.random((2, n, dim))
         finite = True
         for i in range(n):
-            finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
-                           mirror, i) and finite
+            finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
+                                   upper, mirror, i) and finite
         if not finite:  # the problem refuses a non-finite candidate before pricing any
             return t, False, w, costs[:t], bests[:t]
         price_blocks(X, costs[t], x, y, z, out, work, spherical, start, end, ncols, nrows,
@@ -164,17 +158,6 @@ def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, m
 
 
 @njit(cache=CACHE)
-def _price_until(X, x, y, z, out, work, stop_below, kernel):
-    """The rows X (m <= BLOCK, D) decoded and priced in order into out (m, 5) up to the
-    first that costs less than ``stop_below`` (``kernel.price_until``): its index, else m.
-    One compiled function (the cost kernels inlined once), called by the asynchronous loop."""
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
-    decode_rows(X, x, y, z, spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y)
-    return price_until(x, y, z, out, work, 0, stop_below, variant, H, threats, zmin, zmax, cp)
-
-
-@njit(cache=CACHE)
 def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower, upper,
                mirror, rng, iterations, kernel):
     """``iterations`` asynchronous iterations in place: (done, finite, best_f, w, costs,
@@ -182,14 +165,18 @@ def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower,
 
     Particle i moves with the best left by particles 0..i-1 and is priced before i + 1
     moves. A move reads only the particle's own rows and the attractor, so the particles
-    from i are moved together with the present attractor, a block at a time, and priced in
-    order up to the first that beats the global best (``_price_until``): the particles up
-    to and including it are what the particle-by-particle loop gives, and those after it
-    get their pre-move X and V back and move again, from the next block, with the new
-    attractor. Every particle is priced once."""
+    from i are moved together with the present attractor, a block at a time, and priced as
+    one block; the particles up to and including the first that beats the global best are
+    what the particle-by-particle loop gives, and those after it get their pre-move X and
+    V back and move again, from the next block, with the new attractor (their costs are
+    dropped: a new global best is rare, and one priced block links the cost kernel once,
+    where pricing up to the first beater, ``kernel.price_until``, would compile it again).
+    Every particle's kept cost is priced once."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
     n, dim = X.shape
     x, y, z, out, work = block_scratch(dim)
-    X0, V0 = np.empty((BLOCK, dim)), np.empty((BLOCK, dim))
+    X0, V0, f = np.empty((BLOCK, dim)), np.empty((BLOCK, dim)), np.empty(BLOCK)
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
     for t in range(iterations):
         # this iteration's randoms, R1 then R2 (eq. 15), drawn once before the turns
@@ -200,27 +187,29 @@ def _async_run(X, V, Xp, Jp, attractor, best_f, w, damping, c1, c2, vmax, lower,
             for g in range(m):  # the block's moves with the present attractor
                 i = first + g
                 X0[g, :], V0[g, :] = X[i, :], V[i, :]
-                if not move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower, upper,
-                             mirror, i):
+                if not move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
+                                     upper, mirror, i):
                     if g == 0:  # the problem refuses a non-finite candidate
                         return t, False, best_f, w, costs[:t], bests[:t]
                     X[i, :], V[i, :] = X0[g, :], V0[g, :]
                     m = g  # priced from the next block, with its own attractor
                     break
-            stop = _price_until(X[first:first + m], x[:m], y[:m], z[:m], out[:m], work,
-                                best_f, kernel)
-            kept = min(stop + 1, m)
-            for g in range(kept):
+            price_blocks(X[first:first + m], f[:m], x, y, z, out, work, spherical, start, end,
+                         ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats, zmin,
+                         zmax, cp)
+            kept = m
+            for g in range(m):
                 i = first + g
-                f = out[g, 0]
-                costs[t, i] = f
+                costs[t, i] = f[g]
                 # personal best, eq. (19); then the global best, both strict "<"
-                if f < Jp[i]:
-                    Jp[i] = f
+                if f[g] < Jp[i]:
+                    Jp[i] = f[g]
                     Xp[i, :] = X[i, :]
-                if f < best_f:
-                    best_f = f
+                if f[g] < best_f:
+                    best_f = f[g]
                     attractor[:] = Xp[i, :]
+                    kept = g + 1  # the particles after it move again with the new best
+                    break
             for g in range(kept, m):  # moved with the old attractor: undone
                 X[first + g, :], V[first + g, :] = X0[g, :], V0[g, :]
             first += kept
