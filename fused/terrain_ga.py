@@ -88,12 +88,36 @@ def _offspring(X, parents, rng, low, spread, nm, genes, sigma, lower, upper, Y):
 
 
 @njit(cache=CACHE)
+def _stable_order(f):
+    """``np.argsort(f, kind="stable")`` for costs without NaN: a bottom-up merge sort of the
+    indices, a tie keeping the earlier index first (written out: numba's own mergesort
+    compiles a few times longer)."""
+    m = f.shape[0]
+    order, spare = np.arange(m), np.empty(m, dtype=np.int64)
+    width = 1
+    while width < m:
+        for lo in range(0, m, 2 * width):  # merge the runs lo..mid-1 and mid..hi-1
+            mid, hi = min(lo + width, m), min(lo + 2 * width, m)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                if j >= hi or (i < mid and f[order[i]] <= f[order[j]]):
+                    spare[k] = order[i]
+                    i += 1
+                else:
+                    spare[k] = order[j]
+                    j += 1
+        order, spare = spare, order
+        width *= 2
+    return order
+
+
+@njit(cache=CACHE)
 def _truncate(X, fitness, Y, f_new, X_keep, f_keep):
     """``ga.truncate`` into X_keep, f_keep: the first N of the stable order of (X | Y) with
     X sorted ascending, a merge that takes the parent on a tie; returns the merge's worst
     finite cost (-inf: none)."""
     n, m = fitness.shape[0], f_new.shape[0]
-    order = np.argsort(f_new, kind="mergesort")  # stable
+    order = _stable_order(f_new)
     i = j = 0
     for k in range(n):
         if j >= m or (i < n and fitness[i] <= f_new[order[j]]):

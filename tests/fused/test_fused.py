@@ -141,3 +141,11 @@ def test_tournament_selection_declines_the_ga_loop():
     state = start(ALGORITHMS["ga"], params, problem, np.random.default_rng(0), Counter())
     assert ga_iterations(params, state, np.random.default_rng(0), problem, 3, None) is None
     _same(*_pair("ga", params, problem, Budget(iterations=6)))
+
+
+@pytest.mark.parametrize("m", [0, 1, 2, 3, 7, 33, 500])
+def test_the_ga_loops_sort_is_the_stable_sort(m):
+    from uavbench.fused.terrain_ga import _stable_order
+
+    f = np.random.default_rng(m).choice([0.5, 1.0, np.inf], m)  # ties and infinite costs
+    assert np.array_equal(_stable_order(f), np.argsort(f, kind="stable"))
