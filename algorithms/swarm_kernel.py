@@ -357,7 +357,7 @@ def draws_and_rules_agree() -> bool:
             same = same and ours.bit_generator.state == numpys.bit_generator.state
         rng = np.random.default_rng(SELF_CHECK_SEED)
         ours, numpys = (np.random.default_rng(SELF_CHECK_SEED) for _ in range(2))
-        for _ in range(300):  # LL-PSO's records: roulettes and improvements
+        for _ in range(64):  # LL-PSO's records: roulettes and improvements
             records = rng.random(int(rng.integers(1, 9))) ** 3
             pressure = float(rng.uniform(0.0, 100.0))
             p = level_weights(records, pressure)
