@@ -104,7 +104,10 @@ FUSED_CASES = [(key, "e1") for key in [*sorted(ALGORITHMS), *VARIANTS]
 @pytest.mark.parametrize(("key", "where"), FUSED_CASES)
 def test_fused_loops_give_the_golden_numbers(golden, key, where):
     """The stores' path (each fused loop of uavbench.fused on the terrain problem) gives
-    the same numbers as ask/tell, with no row discarded."""
+    the same numbers as ask/tell, with no row discarded (exact: with kernels off the cost
+    is numpy's, a few ulps away, and no fused loop runs)."""
+    if not kernels_enabled():
+        pytest.skip("UAVBENCH_KERNELS is off: no fused loop runs")
     pinned = golden[f"{key}/{where}"]
     assert fingerprint(key, where, fused=True) == {**pinned, "discarded": 0}
 

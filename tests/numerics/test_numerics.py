@@ -64,7 +64,7 @@ def test_the_off_switch_turns_the_fused_loops_off(monkeypatch, value):
 def test_the_table_is_keyed_by_the_problems_kind():
     assert ("pso", "terrain") in FUSED
     assert fused_loop("pso", Sphere(dim=3)) is None  # no loop for the sphere kind
-    assert fused_loop("fwlpso", _e1()) is None  # no loop for this algorithm
+    assert fused_loop("cmaes", _e1()) is None  # no loop for this algorithm
 
 
 def test_a_plugin_kind_registers_its_own_loop(monkeypatch):
