@@ -100,6 +100,7 @@ def test_the_slurm_launcher_composes():
     assert "submitit" in cfg.hydra.launcher._target_.lower()
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_smoke_experiment_runs_end_to_end(tmp_path):
     with initialize_config_dir(config_dir=str(CONFIGS), version_base="1.3"):
         overrides = ["experiment=smoke", f"results_dir={tmp_path}"]

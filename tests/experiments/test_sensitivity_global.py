@@ -223,6 +223,7 @@ def test_a_small_morris_experiment_gives_the_morris_plane(tmp_path):
     assert "Morris: mu* and sigma" in page and "fig-sensitivity_morris-morris-plane" in page
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_a_small_tuning_is_seeded_held_out_and_reported(tmp_path):
     overrides = rewrite(["experiment=tune", f"results_dir={tmp_path}", "sweep.algorithms=[pso]",
                          "sweep.problems=[e1]", "tune.trials=3", "tune.seeds=2",

@@ -50,6 +50,7 @@ def _finished(runs: Path) -> int:
     return sum(store.is_done(d) for d in runs.glob("*") if not d.name.startswith("."))
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     args = [*GRID, "sweep.seeds={start:0,stop:6}", "experiment_name=resume", "n_jobs=1",
             "progress=false"]

@@ -238,6 +238,7 @@ def test_repeated_rows_count_once_and_a_clash_is_refused(tmp_path):
     assert len(runs) == len(table)
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_stats_refuses_mixed_variants_minus_inf_and_booleans(tmp_path):
     mixed = pd.concat([_table(), _table().assign(variant="spherical",
                                                  run_key=lambda t: t["run_key"] + "s")])
@@ -466,6 +467,7 @@ def _alive(pids: list[int]) -> list[int]:
             and "Z" not in Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0]]
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a process group's Ctrl-C")
 def test_ctrl_c_ends_the_sweep_and_its_workers_with_one_line_and_the_sweep_resumes(tmp_path):
     args = [sys.executable, "-m", "uavbench", "sweep", "sweep.algorithms=[pso,fwlpso]",

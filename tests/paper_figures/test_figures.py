@@ -225,6 +225,7 @@ def write_store(directory: Path, runs: pd.DataFrame, curves: pd.DataFrame | None
     return directory
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_report_builds_one_self_contained_page(tmp_path):
     runs = synthetic_runs()
     comparison = write_store(tmp_path / "cmp", runs, synthetic_curves(runs))

@@ -199,6 +199,7 @@ def _variant(name: str, encoding: str) -> str:
             f"'algorithm.params.population_size=10']}}")
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_a_plugin_encoding_runs_in_a_two_worker_sweep(tmp_path):
     from uavbench.experiments import store
 

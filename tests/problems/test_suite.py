@@ -201,6 +201,7 @@ def test_a_composed_instance_matches_the_retargeted_one():
     assert got == {**OmegaConf.to_container(b.problem, resolve=True), "cost": "paper"}
 
 
+@pytest.mark.slow  # over 8 s warm: a whole sweep or report
 def test_uavbench_run_on_an_instance(tmp_path):
     done = _cli("run", "problem=g1-rough-dense-k10-1", "algorithm=pso", "budget.iterations=2",
                 "algorithm.params.population_size=20", "initialisation.max_redraws=0",
