@@ -124,6 +124,15 @@ def verify(data_dir: str | None = None) -> tuple[list[str], int, int]:
     return lines, failures, skipped
 
 
+def write_out(text: str) -> None:
+    """Print ``text``; a reader that stops early (``| head``) ends the listing quietly, with
+    exit status 0: it has what it asked for (Python's documented SIGPIPE note)."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = ArgumentParser(prog="uavbench suite", description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -142,7 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ValueError(f"--data-dir: {data_dir} is an existing file; expected the "
                              f"directory of the DEM files")
         if args.verb == "list":
-            print(listing())
+            write_out(listing())
         elif args.verb == "show":
             instance = get_instance(args.name)
             out = image_path(args.out)

@@ -263,3 +263,14 @@ def test_sweeps_of_instances_still_plan(tmp_path):
                 "sweep.algorithms=[pso]", "dry_run=true", f"results_dir={tmp_path}")
     assert done.returncode == 0, done.stderr
     assert "g1-smooth-sparse-k10-0" in done.stdout and "50 seeds" in done.stdout
+
+
+def test_suite_list_into_a_reader_that_stops_early_exits_0(tmp_path):
+    import subprocess
+
+    # the reader has closed the pipe before the listing is written: EPIPE at the write
+    out = subprocess.run(["bash", "-o", "pipefail", "-c",
+                          "uavbench suite list | (exec 0<&-; sleep 0.5)"],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "Traceback" not in out.stderr
