@@ -26,6 +26,7 @@ protocol: default            # whose budget and initialisation these are (a prob
 data_dir: null               # DEM directory; else $UAVBENCH_DATA_DIR, else ~/.cache/uavbench/dem
 results_dir: results
 n_jobs: 2                    # experiments.sweep workers (-1: every core)
+fused: auto                  # fused loops (same numbers): auto where the runs repay the compile; always; never
 progress: true
 dry_run: false              # sweep, run -m: list the planned grid and its size, run nothing
 

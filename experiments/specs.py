@@ -169,9 +169,11 @@ def execute(spec: dict) -> tuple[dict | None, bool]:
     try:
         if not force and store.is_done(directory):  # finished while we were claiming
             return store.read_summary(directory), True
-        keyed = {k: v for k, v in spec.items() if k not in ("results_dir", "force")}
+        # where the store is and whether the fused loop runs (the same numbers) key nothing
+        keyed = {k: v for k, v in spec.items() if k not in ("results_dir", "force", "fused")}
         runner = get_problem_kind(spec["problem"].get("kind")).runner
-        fill = resolve(runner) if runner else _fill_single
+        fill = resolve(runner) if runner else functools.partial(
+            _fill_single, fused=bool(spec.get("fused", True)))
         with one_blas_thread():
             return store.write_run(directory, keyed, lambda tmp: fill(keyed, tmp), force,
                                    key), False
@@ -179,15 +181,15 @@ def execute(spec: dict) -> tuple[dict | None, bool]:
         store.release(directory)
 
 
-def _fill_single(spec: dict, directory: Path) -> dict:
+def _fill_single(spec: dict, directory: Path, fused: bool = True) -> dict:
     algorithm = get_algorithm(spec["algorithm"])
     params = algorithm.Params(**spec["params"])
     problem = cell_problem(spec)
     rng = run_rng(spec["seed"], spec["algorithm"], problem.name)
-    # through the fused loop of (algorithm, problem kind) where one is registered: the
-    # generic loop's numbers (uavbench.fused)
+    # through the fused loop of (algorithm, problem kind) where one is registered and the
+    # sweep chose it (``warmup.plan_fused``): the generic loop's numbers (uavbench.fused)
     result = run(algorithm, params, problem, Budget(**spec["budget"]), rng,
-                 spec.get("max_redraws", 0))
+                 spec.get("max_redraws", 0), fused)
     check_best(problem, result.best_x, result.best_f)  # what is stored costs what it says
     store.write_curve(directory / "curve.parquet", result.trace)
     terms = {f"term_{k}": float(np.asarray(v)[0])

@@ -45,7 +45,7 @@ from tqdm import tqdm
 
 from uavbench.algorithms import plugins
 from uavbench.algorithms.plugins import register_configs
-from uavbench.checks import check_bool, check_n_jobs
+from uavbench.checks import check_bool, check_choice, check_n_jobs
 from uavbench.experiments import cells, store, warmup
 from uavbench.experiments.grid import check_grid, effective_sweep, expand_seeds, narrow
 from uavbench.experiments.hydra_app import launch, one_line_errors, register_suite_configs
@@ -73,12 +73,14 @@ def _main(cfg: DictConfig) -> None:
     for line in notes:
         print(line, flush=True)
     n_jobs = check_n_jobs(cfg.n_jobs)
+    check_choice("config", "fused", cfg.get("fused", "auto"), warmup.FUSE_MODES)
     experiment_dir = Path(cfg.results_dir) / cfg.experiment_name
     store.check_writable(experiment_dir)
     write_design(cfg, specs, overrides)
     store.clean_temporaries(experiment_dir / "runs")
     t1 = time.perf_counter()
-    failures = run_specs(specs, n_jobs=n_jobs, progress=bool(cfg.progress))
+    failures = run_specs(specs, n_jobs=n_jobs, progress=bool(cfg.progress),
+                         fused=str(cfg.get("fused", "auto")))
     t2 = time.perf_counter()
     runs, _ = store.collect(experiment_dir)
     t3 = time.perf_counter()
@@ -239,13 +241,15 @@ def describe(specs: list[dict], notes: Sequence[str] = ()) -> str:
     return "\n".join(lines)
 
 
-def run_specs(specs: list[dict], n_jobs: int = 1,
-              progress: bool = True) -> list[tuple[dict, str]]:
+def run_specs(specs: list[dict], n_jobs: int = 1, progress: bool = True,
+              fused: str = "auto") -> list[tuple[dict, str]]:
     """Execute specs (skipping finished ones) in a pool of ``n_jobs`` workers (forked on
     Linux where this process can fork, else joblib's); returns the failures.
 
     Before the pool starts, the kernels the runs to do use are compiled here, with one line
-    first when numba's cache is cold (``warmup``), so the bar's ETA counts runs only. A run
+    first when numba's cache is cold (``warmup``), so the bar's ETA counts runs only; with
+    ``fused="auto"`` only the fused loops whose runs repay their compile (``warmup.plan_fused``:
+    the others run their generic loop, the same numbers, and a line says which). A run
     directory that holds another run (copied or linked under this run's name) is recomputed,
     with one warning line. Under a wall limit (``budget.seconds``) a run whose worker is
     still busy ``GRACE_S`` seconds past it is ended with its worker (``bounded_results``)
@@ -258,9 +262,14 @@ def run_specs(specs: list[dict], n_jobs: int = 1,
             todo.append(spec)
         if reason is not None and store.COPIED in reason:
             copies.append(store.run_dir(Path(spec["results_dir"]), spec).name)
+    todo, generic = warmup.plan_fused(todo, min(pool_workers(n_jobs), max(1, len(todo))),
+                                      fused)
     cold = warmup.cold_optimizers(todo) if todo else []
     if cold:
         warmup.say(warmup.message(cold))
+    if generic and fused == "auto":
+        warmup.say(warmup.generic_message(
+            generic, sum(spec.get("fused") is False for spec in todo)))
     if copies:
         print(f"warning: {len(copies)} run director{'y holds' if len(copies) == 1 else 'ies hold'}"
               f" another run ({store.COPIED}: its summary's run_key is not its name), "

@@ -7,6 +7,11 @@ on a run and its ETA counts the compile as if every run took that long.
 
 So the sweep, before its pool starts:
 
+- chooses, with ``fused=auto``, which fused loops to run (``plan_fused``): one the cache
+  holds, or one whose runs save more time than its compile costs (a loop takes 11-25 s to
+  compile on a 2-core VM; 80 table2 runs of GA save some 4 s by it, 6,000 suite runs of
+  DE minutes); the others' runs take the generic loop, the same numbers, and one line
+  names them;
 - says so when the cache is cold (``cold_optimizers``: no stamp of a completed warm-up
   of that group for these kernel sources, numba and Python, beside numba's cache), on
   its first line: ``compiling kernels for pso, de (once per install) ...``;
@@ -52,16 +57,17 @@ def kernels_enabled() -> bool:
     return enabled()
 
 
-def kernel_modules(algorithm: str, kind: str) -> tuple[str, ...]:
+def kernel_modules(algorithm: str, kind: str, fused: bool = True) -> tuple[str, ...]:
     """The modules whose compiled functions a run of ``algorithm`` on a problem of ``kind``
-    may call: the fused loop's (and the compiled-draws probe it checks first), the problem
-    kind's package's, and the optimizer's own (each only if its source compiles)."""
+    may call: the fused loop's (and the compiled-draws probe it checks first; not with
+    ``fused=False``, the generic loop), the problem kind's package's, and the optimizer's
+    own (each only if its source compiles)."""
     if not kernels_enabled():
         return ()
     from uavbench.fused import FUSED
 
     found: list[str] = []
-    entry = FUSED.get((algorithm, kind))
+    entry = FUSED.get((algorithm, kind)) if fused else None
     if entry is not None:
         found += [entry.partition(":")[0] if isinstance(entry, str) else entry.__module__,
                   "uavbench.numerics.probe"]
@@ -143,7 +149,7 @@ def group_is_cold(spec: dict) -> bool:
 def _stamps(spec: dict) -> list[Path] | None:
     """The stamp files of ``spec``'s group, one per cache directory of its kernels; [] if a
     kernel caches nothing (it compiles in every process), None if it runs no kernel."""
-    modules = kernel_modules(spec["algorithm"], _kind(spec))
+    modules = kernel_modules(spec["algorithm"], _kind(spec), spec.get("fused", True))
     found = [d for module in modules for d in dispatchers(module)]
     if not found:
         return None
@@ -188,13 +194,95 @@ def cold_optimizers(specs: Iterable[dict],
     (``is_cold``: of a group's spec, default ``group_is_cold``)."""
     is_cold = is_cold or group_is_cold
     cold = [spec["algorithm"] for spec in _groups(list(specs))
-            if kernel_modules(spec["algorithm"], _kind(spec)) and is_cold(spec)]
+            if kernel_modules(spec["algorithm"], _kind(spec), spec.get("fused", True))
+            and is_cold(spec)]
     return list(dict.fromkeys(cold))
 
 
 def message(optimizers: Sequence[str]) -> str:
     """The sweep's first line when its kernels are compiled."""
     return f"compiling kernels for {', '.join(optimizers)} (once per install) ..."
+
+
+FUSE_MODES = ("auto", "always", "never")  # the sweep option ``fused``
+DEFAULT_POPULATION = 100  # rows a generation where an optimizer's Params name no size
+
+
+def plan_fused(specs: Sequence[dict], workers: int,
+               mode: str = "auto") -> tuple[list[dict], list[str]]:
+    """``specs``, each run that takes the generic loop marked ``fused: False``; and the
+    optimizers so marked. Both loops give the same numbers (``uavbench.fused``): this
+    chooses the time only. ``always``: every run through its fused loop; ``never``: none.
+    ``auto``: a fused loop whose compiled code the cache holds for every group of its runs,
+    or whose runs save more than compiling it costs, once the saving is shared among
+    ``workers`` (``fused_saving`` against ``fused.COMPILE_S``; an optimizer whose overhead
+    is unknown: compiled). Optimizers that share one loop (PSO and SPSO) share its saving."""
+    from uavbench.fused import COMPILE_S, FUSED
+
+    if mode not in FUSE_MODES:
+        raise ValueError(f"fused: expected one of {', '.join(FUSE_MODES)}, got {mode!r}")
+    loops: dict[object, list[dict]] = {}
+    for spec in specs:
+        entry = FUSED.get((spec["algorithm"], _kind(spec)))
+        if entry is not None and kernels_enabled():
+            loops.setdefault(entry if isinstance(entry, str) else id(entry), []).append(spec)
+    generic: set[int] = set()
+    for runs in loops.values():
+        if mode == "always":
+            continue
+        warm = not any(group_is_cold(spec) for spec in _groups(runs))
+        if mode == "never" or not (warm or fused_saving(runs) / max(1, workers) >= COMPILE_S):
+            generic.update(id(spec) for spec in runs)
+    planned = [{**spec, "fused": False} if id(spec) in generic else spec for spec in specs]
+    names = [spec["algorithm"] for spec in specs if id(spec) in generic]
+    return planned, list(dict.fromkeys(names))
+
+
+def fused_saving(specs: Iterable[dict]) -> float:
+    """Seconds the runs of ``specs`` would spend in their generic loops beyond their fused
+    ones (``fused.GENERIC_OVERHEAD`` by the generations and rows each budget gives; inf
+    where an overhead or a budget in counts is unknown)."""
+    from uavbench.fused import GENERIC_OVERHEAD
+
+    total = 0.0
+    for spec in specs:
+        overhead = GENERIC_OVERHEAD.get(spec["algorithm"])
+        size = run_size(spec)
+        if overhead is None or size is None:
+            return float("inf")
+        total += size[0] * overhead[0] + size[1] * overhead[1]
+    return total
+
+
+def run_size(spec: dict) -> tuple[float, float] | None:
+    """(generations, rows) a run of ``spec`` prices, estimated from its budget and its
+    population size; None for a run bounded by its wall time alone."""
+    budget = spec.get("budget") or {}
+    iterations, evaluations = budget.get("iterations"), budget.get("evaluations")
+    population = float(_population(spec))
+    sizes = [(float(n), n * population) for n in [iterations] if n is not None]
+    sizes += [(n / population, float(n)) for n in [evaluations] if n is not None]
+    return min(sizes) if sizes else None
+
+
+def _population(spec: dict) -> int:
+    size = (spec.get("params") or {}).get("population_size")
+    if size is None:
+        try:
+            from uavbench.algorithms import get_algorithm
+
+            size = getattr(get_algorithm(spec["algorithm"]).Params(), "population_size", None)
+        except (ValueError, ImportError, TypeError):
+            size = None
+    return int(size) if isinstance(size, int | np.integer) and size > 0 else DEFAULT_POPULATION
+
+
+def generic_message(optimizers: Sequence[str], runs: int) -> str:
+    """The line that says which optimizers a sweep runs through their generic loops."""
+    loops = "its fused loop" if len(optimizers) == 1 else "their fused loops"
+    return (f"{', '.join(optimizers)}: the generic loop ({runs} run{'s' * (runs != 1)} would"
+            f" not repay compiling"
+            f" {loops}; fused=always compiles {'it' if len(optimizers) == 1 else 'them'})")
 
 
 def warm_up(specs: Sequence[dict]) -> int:
@@ -204,7 +292,7 @@ def warm_up(specs: Sequence[dict]) -> int:
 
     warmed = 0
     for spec in _groups(specs):
-        if not kernel_modules(spec["algorithm"], _kind(spec)):
+        if not kernel_modules(spec["algorithm"], _kind(spec), spec.get("fused", True)):
             continue
         try:
             _warm(spec, spec["algorithm"] in builtins())
@@ -239,7 +327,8 @@ def _groups(specs: Sequence[dict]) -> list[dict]:
 def _group_key(spec: dict) -> str:
     return json.dumps([spec["algorithm"], _switches(spec["problem"], SKIPPED),
                        spec.get("encoding"), _switches(spec.get("params") or {}),
-                       (spec.get("budget") or {}).get("evaluations") is None],
+                       (spec.get("budget") or {}).get("evaluations") is None,
+                       spec.get("fused", True)],
                       sort_keys=True, default=str)
 
 
@@ -274,7 +363,8 @@ def _warm(spec: dict, builtin: bool) -> None:
         algorithm = get_algorithm(spec["algorithm"])
         evaluations = (spec.get("budget") or {}).get("evaluations")
         best = run(algorithm, algorithm.Params(**spec["params"]), problem,
-                   Budget(iterations=1, evaluations=evaluations), rng, 0).best_x
+                   Budget(iterations=1, evaluations=evaluations), rng, 0,
+                   spec.get("fused", True)).best_x
     problem.terms(np.asarray(best, dtype=np.float64)[None, :])
 
 

@@ -48,9 +48,29 @@ FUSED: dict[tuple[str, str], Loop | str] = {
 }
 
 
-def register(algorithm: str, kind: str, loop: Loop | str) -> None:
-    """Make ``loop`` the fused loop of ``algorithm`` on problems of ``kind``."""
+# What the generic ask -> evaluate -> tell loop of an algorithm costs beyond its fused loop:
+# (seconds a generation, seconds a row priced), warm, measured on a 2-core AMD EPYC VM over
+# table2_embedded and suite runs (`uavbench bench --protocol` section 3 measures the ratio
+# anew). DE and SPSO's generic loops handle trials or particles one group at a time; the
+# others' one whole population. With ``COMPILE_S``, what compiling one loop costs on the
+# same VM (11-25 s each), a sweep compiles a loop only where its runs repay it
+# (``experiments.warmup.plan_fused``). An algorithm not here is assumed to repay it.
+GENERIC_OVERHEAD: dict[str, tuple[float, float]] = {
+    "de": (0.0, 15e-6), "spso": (0.0, 130e-6), "ga": (400e-6, 0.0), "pso": (200e-6, 0.0),
+    "llso": (330e-6, 0.0), "tpcso": (320e-6, 0.0), "acvdepso": (450e-6, 0.0),
+    "fwlpso": (300e-6, 0.0), "lshade": (190e-6, 0.0), "jso": (185e-6, 0.0),
+}
+COMPILE_S = 15.0
+
+
+def register(algorithm: str, kind: str, loop: Loop | str,
+             overhead: tuple[float, float] | None = None) -> None:
+    """Make ``loop`` the fused loop of ``algorithm`` on problems of ``kind``; ``overhead``:
+    what the generic loop costs beyond it, (seconds a generation, seconds a row), if known
+    (``GENERIC_OVERHEAD``; unknown: a sweep always compiles the loop)."""
     FUSED[(algorithm, kind)] = loop
+    if overhead is not None:
+        GENERIC_OVERHEAD[algorithm] = overhead
 
 
 def problem_kind(problem: Any) -> str | None:

@@ -219,6 +219,7 @@ REFUSALS = [
     (["dry_run=maybe"], "dry_run: expected true or false"),
     (["progress=sometimes"], "progress: expected true or false"),
     (["+force=2"], "force: expected true or false"),
+    (["fused=maybe"], "config.fused: expected one of ['auto', 'always', 'never'], got 'maybe'"),
 ]
 
 
@@ -442,6 +443,46 @@ def test_only_the_optimizers_that_will_run_a_kernel_are_named(tmp_path):
     assert warmup.cold_optimizers(terrain + de, is_cold=lambda d: False) == []
     assert "uavbench.fused.terrain" in warmup.kernel_modules("de", "terrain")
     assert "uavbench.fused.terrain" not in warmup.kernel_modules("ga", "terrain")
+
+
+def test_the_sweep_names_the_optimizers_it_runs_generically(tmp_path, monkeypatch, capsys):
+    if not warmup.kernels_enabled():
+        pytest.skip("UAVBENCH_KERNELS=off: no fused loop runs")
+    monkeypatch.setattr(warmup, "group_is_cold", lambda spec: True)  # nothing compiled yet
+    monkeypatch.setattr(warmup, "warm_up", lambda specs: 0)
+    specs = _specs(tmp_path, "algorithm=ga", "problem=e1", seeds=[0, 1])
+    assert sweep.run_specs(specs, n_jobs=1, progress=False) == []
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:2] == ["compiling kernels for ga (once per install) ...",
+                         "ga: the generic loop (2 runs would not repay compiling its fused "
+                         "loop; fused=always compiles it)"]
+    assert sweep.run_specs([{**s, "force": True} for s in specs], n_jobs=1, progress=False,
+                           fused="always") == []
+    assert "generic" not in capsys.readouterr().out
+
+
+def test_the_generic_and_the_fused_loop_store_the_same_run(tmp_path, monkeypatch, capsys):
+    # fused=never and fused=always: one run key, one config, one row; only the loop differs
+    from uavbench.experiments import runner
+
+    if not warmup.kernels_enabled():
+        pytest.skip("UAVBENCH_KERNELS=off: no fused loop runs")
+    taken = []
+    loop = runner.fused_loop
+    monkeypatch.setattr(runner, "fused_loop",
+                        lambda *a: taken.append(a[0]) or loop(*a))
+    rows = {}
+    for mode in ("never", "always"):
+        specs = _specs(tmp_path / mode, "algorithm=ga", "problem=e1", seeds=[0])
+        assert sweep.run_specs(specs, n_jobs=1, progress=False, fused=mode) == []
+        directory = store.run_dir(tmp_path / mode, specs[0])
+        rows[mode] = (directory.name, store.read_summary(directory),
+                      (directory / "config.yaml").read_text())
+    assert taken == ["ga", "ga"]  # the warm-up's run and the run, fused=always only
+    never, always = rows["never"], rows["always"]
+    assert never[0] == always[0] and never[2] == always[2] and "fused" not in never[2]
+    for field in ("best_f", "best_x", "evaluations", "iterations", "path"):
+        assert never[1][field] == always[1][field], field
 
 
 def test_the_warm_up_stores_nothing_and_leaves_one_thread(tmp_path):
