@@ -267,14 +267,19 @@ def run_size(spec: dict) -> tuple[float, float] | None:
 
 def _population(spec: dict) -> int:
     size = (spec.get("params") or {}).get("population_size")
-    if size is None:
-        try:
-            from uavbench.algorithms import get_algorithm
-
-            size = getattr(get_algorithm(spec["algorithm"]).Params(), "population_size", None)
-        except (ValueError, ImportError, TypeError):
-            size = None
+    size = _default_population(str(spec["algorithm"])) if size is None else size
     return int(size) if isinstance(size, int | np.integer) and size > 0 else DEFAULT_POPULATION
+
+
+@functools.lru_cache(maxsize=64)
+def _default_population(algorithm: str) -> object:
+    """The population size an optimizer's Params default to (None if they name none)."""
+    try:
+        from uavbench.algorithms import get_algorithm
+
+        return getattr(get_algorithm(algorithm).Params(), "population_size", None)
+    except (ValueError, ImportError, TypeError):
+        return None
 
 
 def generic_message(optimizers: Sequence[str], runs: int) -> str:
