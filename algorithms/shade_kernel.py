@@ -15,9 +15,9 @@ Bit for bit with the numpy path (``shade.sample_parameters`` .. ``shade.tell_gen
 - each float operation is numpy's, in its order: v_ij = (x_ij + F_w,i (x_pbest,j - x_ij))
   + F_i (x_r1,j - x_r2,j); ``np.clip`` as max-then-min; the stable sorts are mergesorts;
 - the sums of the weights and of the weighted Lehmer means are numpy's pairwise sums
-  (``pairwise_sum``: numpy's ``np.sum`` of a contiguous float64 array, 0 + the blocked
-  pairwise sum with 8 accumulators); ``sums_agree`` checks it against ``np.sum`` once per
-  process, and on a mismatch (a future numpy) the numpy path runs.
+  (``numerics.pairwise.pairwise_sum``: numpy's ``np.sum`` of a contiguous float64 array);
+  ``sums_agree`` checks it against ``np.sum`` once per process, and on a mismatch (a future
+  numpy) the numpy path runs.
 
 Sources of each step: the docstrings of ``algorithms.shade`` (SHADE, L-SHADE, jSO).
 """
@@ -25,103 +25,15 @@ Sources of each step: the docstrings of ``algorithms.shade`` (SHADE, L-SHADE, jS
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from numba import njit
 
-from uavbench.numerics import draws_agree
+from uavbench.numerics import draws_agree, pairwise
+from uavbench.numerics.linked import linked_cache
+from uavbench.numerics.pairwise import pairwise_sum, sums_agree
 
-BLOCK = 128          # numpy's pairwise summation: blocks of up to 128 summed with 8 accumulators
-_SUMS: list[bool] = []  # the sums' self-check verdict, once per process
-
-
-# ---- numpy's summation ----------------------------------------------------------------------
-
-
-@njit(cache=True)
-def _block(a: np.ndarray, start: int, n: int) -> float:
-    """numpy's pairwise sum of a[start:start + n] for n <= 128: under 8 terms one by one;
-    else 8 accumulators combined ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)), then
-    the rest one by one."""
-    if n < 8:
-        total = 0.0
-        for i in range(start, start + n):
-            total += a[i]
-        return total
-    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
-    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
-    i = 8
-    while i < n - n % 8:
-        j = start + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        total += a[start + i]
-        i += 1
-    return total
-
-
-@njit(cache=True)
-def pairwise_sum(a: np.ndarray) -> float:
-    """``np.sum(a)`` of a contiguous float64 (n,) array: 0 + numpy's pairwise sum, whose
-    segments over 128 terms are split in two (the first half a multiple of 8) and summed
-    apart, first + second. Walked with an explicit stack (numba cannot cache a recursive
-    function): a frame is (start, size, halves done)."""
-    if a.shape[0] <= BLOCK:
-        return 0.0 + _block(a, 0, a.shape[0])
-    frames = np.empty((64, 3), dtype=np.int64)  # depth <= log2 of the size
-    sums = np.empty(65)
-    frames[0, 0], frames[0, 1], frames[0, 2] = 0, a.shape[0], 0
-    depth, held = 1, 0
-    while depth:
-        start, n, done = frames[depth - 1, 0], frames[depth - 1, 1], frames[depth - 1, 2]
-        if n <= BLOCK:
-            sums[held] = _block(a, start, n)
-            held += 1
-            depth -= 1
-            continue
-        half = n // 2
-        half -= half % 8
-        if done == 2:  # both halves summed: their sum replaces them
-            sums[held - 2] = sums[held - 2] + sums[held - 1]
-            held -= 1
-            depth -= 1
-            continue
-        frames[depth - 1, 2] = done + 1
-        if done == 0:
-            frames[depth, 0], frames[depth, 1] = start, half
-        else:
-            frames[depth, 0], frames[depth, 1] = start + half, n - half
-        frames[depth, 2] = 0
-        depth += 1
-    return 0.0 + sums[0]
-
-
-def sums_agree() -> bool:
-    """Whether ``pairwise_sum`` is ``np.sum`` here, on arrays of 0 to 300 terms and a few
-    longer ones of spread magnitudes: checked once per process; False with one warning
-    line on a mismatch (the numpy path then runs)."""
-    if not _SUMS:
-        rng = np.random.default_rng(20261225)
-        same = True
-        for n in [*range(301), 517, 1031, 2048]:
-            a = rng.standard_normal(n) * 10.0 ** rng.uniform(-8.0, 8.0, n)
-            same = same and pairwise_sum(a) == np.sum(a)
-        if not same:
-            warnings.warn("uavbench: numpy's np.sum is not the pairwise sum the compiled "
-                          "SHADE generation reproduces on this install; L-SHADE and jSO take "
-                          "numpy's path", RuntimeWarning, stacklevel=2)
-        _SUMS.append(same)
-    return _SUMS[0]
+CACHE = linked_cache(__file__, pairwise.__file__)  # its functions link pairwise_sum
 
 
 def agrees() -> bool:
@@ -132,7 +44,7 @@ def agrees() -> bool:
 # ---- ask: parameters, mutation, repair, crossover, deletion keys ---------------------------
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _scale_factors(rng, mean: np.ndarray, spread: float) -> np.ndarray:
     """``shade.sample_f``: F_i = M_F,r + 0.1 Cauchy; the non-positive ones redrawn together,
     in index order, round after round; then min(F_i, 1)."""
@@ -156,7 +68,7 @@ def _scale_factors(rng, mean: np.ndarray, spread: float) -> np.ndarray:
     return F
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def ask_generation(rng, X: np.ndarray, fitness: np.ndarray, archive: np.ndarray,
                    memory_f: np.ndarray, memory_cr: np.ndarray, terminal: np.ndarray,
                    lower: np.ndarray, upper: np.ndarray, p: float, cr_floor: float,
@@ -222,7 +134,7 @@ def ask_generation(rng, X: np.ndarray, fitness: np.ndarray, archive: np.ndarray,
 # ---- tell: selection, archive, memory, population reduction --------------------------------
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _kth_smallest(values: np.ndarray, k: int) -> float:
     """The k-th smallest of ``values`` (0-based; no NaN): quickselect on a copy, the middle
     entry as pivot, equal entries split between both sides (Hoare's partition)."""
@@ -249,7 +161,7 @@ def _kth_smallest(values: np.ndarray, k: int) -> float:
     return a[k]
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
     """Which entries the first ``count`` of the stable ascending order (``base.stable_order``)
     holds, as a mask, without the sort: the entries below the count-th smallest value t,
@@ -275,7 +187,7 @@ def stable_smallest(values: np.ndarray, count: int) -> np.ndarray:
     return keep
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def stable_head(values: np.ndarray, count: int) -> np.ndarray:
     """``base.stable_order(values)[:count]``: the ``count`` smallest (``stable_smallest``),
     in index order, then merge-sorted by value, bottom-up, the left one first on a tie."""
@@ -304,7 +216,7 @@ def stable_head(values: np.ndarray, count: int) -> np.ndarray:
     return src
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _lehmer(values: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
     """(sum w S^2, sum w S), each numpy's sum of the products (L-SHADE's Lehmer mean)."""
     square = np.empty(values.shape[0])
@@ -315,7 +227,7 @@ def _lehmer(values: np.ndarray, weights: np.ndarray) -> tuple[float, float]:
     return pairwise_sum(square), pairwise_sum(plain)
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def tell_selection(U: np.ndarray, fitness: np.ndarray, X: np.ndarray, old: np.ndarray,
                    archive: np.ndarray, F: np.ndarray, CR: np.ndarray, keys: np.ndarray,
                    memory_f: np.ndarray, memory_cr: np.ndarray, terminal: np.ndarray,

@@ -44,7 +44,11 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
-BLOCK = 128                 # numpy's pairwise summation: blocks of up to 128, 8 accumulators
+from uavbench.numerics import pairwise
+from uavbench.numerics.linked import linked_cache
+from uavbench.numerics.pairwise import pairwise_sum
+
+CACHE = linked_cache(__file__, pairwise.__file__)  # its functions link pairwise_sum
 _AGREES: list[bool] = []    # the Weiszfeld self-check's verdict, once per process
 _MEANS: list[bool] = []     # the row means' self-check verdict, once per process
 _RULES: list[bool] = []     # the permutations' and roulette's self-check verdict
@@ -54,7 +58,7 @@ SELF_CHECK_SEED = 36        # the self-check's inputs
 # ---- numpy's elementwise rules ----------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def clip(x: float, lo: float, hi: float) -> float:
     """np.minimum(np.maximum(x, lo), hi) for one float: NaN propagates, a tie keeps the bound."""
     y = x if (x != x) or (lo < x) else lo
@@ -64,7 +68,7 @@ def clip(x: float, lo: float, hi: float) -> float:
 # ---- PSO's move, eqs. (15)-(18) ---------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def pso_move(X: np.ndarray, V: np.ndarray, Xp: np.ndarray, R1: np.ndarray, R2: np.ndarray,
              attractor: np.ndarray, w: float, c1: float, c2: float, vmax: np.ndarray,
              lower: np.ndarray, upper: np.ndarray, mirror: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +94,7 @@ def pso_move(X: np.ndarray, V: np.ndarray, Xp: np.ndarray, R1: np.ndarray, R2: n
 # ---- the learners of LL-PSO and TPCSO ----------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def learner_row(X: np.ndarray, V: np.ndarray, i: int, a: int, y: np.ndarray, R: np.ndarray,
                 r: int, w: float, phi: float, lower: np.ndarray, upper: np.ndarray,
                 out: np.ndarray) -> bool:
@@ -108,13 +112,13 @@ def learner_row(X: np.ndarray, V: np.ndarray, i: int, a: int, y: np.ndarray, R: 
     return finite
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def level_of(r: int, size: int, nl: int) -> int:
     """The level (1-based) of the learner at rank LS + r: min(rank // LS, NL - 1) + 1."""
     return min((size + r) // size, nl - 1) + 1
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _per_level(m: int, size: int, nl: int, shift: int, rng: np.random.Generator) -> np.ndarray:
     """numpy's ``integers(0, max(level - shift, 1))`` over the m learners' levels: one
     ``integers`` of a size per level (ranks r..e-1 share it), in rank order."""
@@ -129,7 +133,7 @@ def _per_level(m: int, size: int, nl: int, shift: int, rng: np.random.Generator)
     return out
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def exemplar_draws(m: int, size: int, nl: int,
                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """``llso.exemplar_ranks`` for the m = n - LS learners of ranks LS..: the same draws and
@@ -154,7 +158,7 @@ def exemplar_draws(m: int, size: int, nl: int,
     return k1, k2
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def level_learn_into(X: np.ndarray, V: np.ndarray, order: np.ndarray, size: int, nl: int,
                      w: float, phi: float, lower: np.ndarray, upper: np.ndarray,
                      rng: np.random.Generator, X_out: np.ndarray) -> bool:
@@ -172,7 +176,7 @@ def level_learn_into(X: np.ndarray, V: np.ndarray, order: np.ndarray, size: int,
     return finite
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def compete_pairs(perm0: np.ndarray, perm1: np.ndarray,
                   fitness: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """``tpcso.pairs`` from the halves' permutations (numpy's draws): in each, the first
@@ -194,7 +198,7 @@ def compete_pairs(perm0: np.ndarray, perm1: np.ndarray,
     return win, lose, split
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def rows_mean(X: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
     """X[rows].mean(axis=0) into ``out`` for two or more columns, as numpy computes it:
     each column 0 + the rows added in order (numpy's axis-0 sum of a C array; a single
@@ -210,7 +214,7 @@ def rows_mean(X: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
 TOP_Q, OTHER_BEST = 0, 1  # phase_targets' phase-2 exemplars (tpcso.Params.phase2_exemplar)
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def phase_targets(X: np.ndarray, fitness: np.ndarray, half0: np.ndarray, half1: np.ndarray,
                   best_x: np.ndarray, current: int, exemplar: int, q: int) -> np.ndarray:
     """``tpcso.phase_attractors`` (2, D): phase 1 each half's mean, phase 3 X_G twice,
@@ -255,7 +259,7 @@ def means_agree() -> bool:
     return _MEANS[0]
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def pair_learn_into(X: np.ndarray, V: np.ndarray, win: np.ndarray, lose: np.ndarray,
                     split: int, targets: np.ndarray, w: float, phi: float, lower: np.ndarray,
                     upper: np.ndarray, rng: np.random.Generator, X_out: np.ndarray) -> bool:
@@ -275,7 +279,7 @@ def pair_learn_into(X: np.ndarray, V: np.ndarray, win: np.ndarray, lose: np.ndar
 # ---- the draws and rules the fused loops take whole: numpy's shuffle, LL-PSO's roulette ----
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def shuffle(a: np.ndarray, rng: np.random.Generator) -> None:
     """``rng.shuffle(a)`` of a 1-D array below 2**32 items, in place, as numpy shuffles:
     from the last item down to the second, item i swapped with a uniform j in 0..i, drawn
@@ -300,7 +304,7 @@ def shuffle(a: np.ndarray, rng: np.random.Generator) -> None:
         a[i], a[j] = a[j], a[i]
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def level_weights(records: np.ndarray, pressure: float) -> np.ndarray:
     """``llso.level_probabilities``: exp(pressure (r_k - max r)) by the C library's exp
     (numba's ``math.exp`` calls it), over numpy's sum of them."""
@@ -314,7 +318,7 @@ def level_weights(records: np.ndarray, pressure: float) -> np.ndarray:
     return z
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def roulette_index(p: np.ndarray, rng: np.random.Generator) -> int:
     """``llso.roulette``: the first cumulative probability (np.cumsum's running sum) >=
     (1 - r) times the last, r = ``rng.random()``; at most the last index."""
@@ -329,7 +333,7 @@ def roulette_index(p: np.ndarray, rng: np.random.Generator) -> int:
     return min(k, p.shape[0] - 1)
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def relative_improvement(previous: float, current: float) -> float:
     """``llso.relative_improvement``: |F_prev - f*| / |F_prev| and its inf and 1e-100 rules."""
     if not np.isfinite(previous):
@@ -378,73 +382,7 @@ def draws_and_rules_agree() -> bool:
 # ---- Weiszfeld's iteration, eqs. (4), (13)-(14) ------------------------------------------
 
 
-@njit(cache=True)
-def _block(a: np.ndarray, start: int, n: int) -> float:
-    """numpy's pairwise sum of a block a[start:start + n], n <= 128: under 8 terms one by
-    one; else 8 accumulators combined ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)),
-    then the rest one by one."""
-    if n < 8:
-        total = 0.0
-        for i in range(start, start + n):
-            total += a[i]
-        return total
-    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
-    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
-    i = 8
-    while i < n - n % 8:
-        j = start + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        total += a[start + i]
-        i += 1
-    return total
-
-
-@njit(cache=True)
-def pairwise_sum(a: np.ndarray) -> float:
-    """``np.sum(a)`` of a contiguous float64 (n,) array: 0 + numpy's pairwise sum, which
-    splits a range over 128 into halves (the first a multiple of 8) summed apart and added.
-    The halving tree is walked with a stack of its own (numba's cache cannot reload a
-    recursive function)."""
-    n = a.shape[0]
-    if n <= BLOCK:
-        return 0.0 + _block(a, 0, n)
-    starts, sizes = np.empty(64, np.int64), np.empty(64, np.int64)
-    left, waiting = np.empty(64), np.zeros(64, np.bool_)  # a node's left half, summed
-    top, starts[0], sizes[0] = 0, 0, n
-    while True:
-        if sizes[top] > BLOCK:  # descend into the left half
-            half = sizes[top] // 2
-            half -= half % 8
-            top += 1
-            starts[top], sizes[top], waiting[top] = starts[top - 1], half, False
-            continue
-        value = _block(a, starts[top], sizes[top])
-        top -= 1
-        while top >= 0 and waiting[top]:  # both halves summed: left + right
-            value = left[top] + value
-            top -= 1
-        if top < 0:
-            return 0.0 + value
-        # the left half summed: keep it, descend into the right half
-        left[top], waiting[top] = value, True
-        half = sizes[top] // 2
-        half -= half % 8
-        top += 1
-        starts[top], sizes[top], waiting[top] = starts[top - 1] + half, sizes[top - 1] - half, \
-            False
-
-
-@njit(cache=True)
+@njit(cache=CACHE)
 def _distance(P: np.ndarray, i: int, F: np.ndarray) -> float:
     """sqrt(np.einsum("ij,ij->i", P - F, P - F)[i]): lane l adds the squares of elements
     l, l + 2, ..., a block of eight as s0 + (s2 + (s4 + (s6 + lane))); a last odd element
@@ -472,7 +410,7 @@ def _distance(P: np.ndarray, i: int, F: np.ndarray) -> float:
     return math.sqrt(0.0 + (lane0 + lane1))
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def _weighted_mean(w: np.ndarray, P: np.ndarray) -> np.ndarray:
     """weighted_rows(w, P) / w.sum(): each column w_0 P_0 + w_1 P_1 + ... in order, over
     numpy's sum of the weights."""
@@ -487,7 +425,7 @@ def _weighted_mean(w: np.ndarray, P: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def weiszfeld(P: np.ndarray, eta: np.ndarray, start: np.ndarray, centroid: bool,
               iterations: int, tol: float) -> np.ndarray:
     """``geometric_median``'s numpy lines on checked (p, D) points and (p,) weights: F_1 the
@@ -515,7 +453,7 @@ def weiszfeld(P: np.ndarray, eta: np.ndarray, start: np.ndarray, centroid: bool,
     return F
 
 
-@njit(cache=True)
+@njit(cache=CACHE)
 def fermat_weber_point(Xp: np.ndarray, Jp: np.ndarray, count: int, finite_pool: bool,
                        previous: np.ndarray, from_previous: bool, iterations: int,
                        tol: float) -> np.ndarray:

@@ -16,9 +16,10 @@ speculatively.
 numba keys its on-disk cache on the defining file alone, and these loops link the cost of
 ``problems/terrain/kernel.py`` into their machine code. So the cache is used only while this
 file is known to have been compiled against the cost's present source: ``cache_is_fresh``
-keeps the sha256 of both sources beside numba's cache and, when it changes, marks this file
-modified (its mtime: numba's documented trigger for recompiling a file's functions). Where
-the package cannot be written, the loops compile in each process instead. The other fused
+(``numerics.linked``) keeps the sha256 of both sources beside numba's cache and, when it
+changes, marks this file modified (its mtime: numba's documented trigger for recompiling a
+file's functions). Where the package cannot be written, the loops compile in each process
+instead. The other fused
 modules, which call this file's helpers (``move_particle``, ``clip_one``, DE's draws), key
 theirs on all three sources (``linked_cache``).
 
@@ -32,8 +33,6 @@ signed zeros and NaN included), and each row's cost is the one ``evaluate`` give
 
 from __future__ import annotations
 
-import hashlib
-import os
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +40,7 @@ from numba import njit
 
 from uavbench.algorithms.base import evolve
 from uavbench.fused import Iterations, iterations_left
+from uavbench.numerics import linked
 from uavbench.problems.terrain import kernel as cost_kernel
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks, rows_finite
 
@@ -50,43 +50,23 @@ LINKED = (HERE, Path(cost_kernel.__file__).resolve())  # the sources this file's
 
 def sources_digest(sources: tuple[Path, ...] = LINKED) -> str:
     """sha256 of the sources a file's loops link: by default this file's and the cost
-    kernel's."""
-    total = hashlib.sha256()
-    for path in sources:
-        total.update(hashlib.sha256(path.read_bytes()).digest())
-    return total.hexdigest()
+    kernel's (``numerics.linked``)."""
+    return linked.sources_digest(sources)
 
 
 def cache_is_fresh(stamp: Path | None = None, source: Path = HERE,
                    sources: tuple[Path, ...] = LINKED) -> bool:
-    """Whether the loops may use numba's cache: True once this file's cache is known to
-    be compiled against the present sources. A new digest is recorded in ``stamp`` (beside
-    numba's in-tree cache) after this file's mtime is moved on, so that numba recompiles
-    it; False where either cannot be written (the loops then compile in each process).
-    ``source`` is the file whose mtime is moved on: this one (a test passes another), and
-    ``sources`` those its compiled functions link (``linked_cache``)."""
+    """``numerics.linked.cache_is_fresh`` for this file's loops (a test passes another
+    ``stamp`` and ``source``; ``linked_cache``, another fused module's ``sources``)."""
     stamp = stamp or HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256"
-    digest = sources_digest(sources)
-    try:
-        if stamp.is_file() and stamp.read_text().strip() == digest:
-            return True
-        stamp.parent.mkdir(exist_ok=True)
-        os.utime(source)  # a modified source: numba drops this file's cached functions
-        tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}.tmp")
-        tmp.write_text(digest + "\n")
-        tmp.replace(stamp)
-        return True
-    except OSError:
-        return False
+    return linked.cache_is_fresh(stamp, source, sources)
 
 
-def linked_cache(module_file: str) -> bool:
+def linked_cache(module_file: str, *more: Path) -> bool:
     """``cache_is_fresh`` for another fused module whose loops call this file's compiled
-    helpers and the cost kernel: its own stamp, its mtime moved on when any of the three
-    sources changes."""
-    source = Path(module_file).resolve()
-    return cache_is_fresh(source.parent / "__pycache__" / f"{source.stem}.sources.sha256",
-                          source, (source, *LINKED))
+    helpers and the cost kernel (and ``more`` files): its own stamp, its mtime moved on
+    when any of the sources changes."""
+    return linked.linked_cache(module_file, *LINKED, *more)
 
 
 CACHE = cache_is_fresh()

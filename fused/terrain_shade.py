@@ -14,9 +14,9 @@ The schedules draw nothing and read no cost, so each chunk's generations are pla
 Python first with the algorithms' own functions (``generation_numbers``, ``shade.next_size``):
 the rows asked, p, jSO's clamps and F_w factor, N_{G+1}.
 
-The loops link the cost kernel's and ``shade_kernel``'s compiled functions: numba's cache of
-this file is used only while it is known to be compiled against their present sources
-(``fused.terrain.cache_is_fresh``).
+The loops link the cost kernel's, ``shade_kernel``'s and ``numerics.pairwise``'s compiled
+functions: numba's cache of this file is used only while it is known to be compiled against
+their present sources (``fused.terrain.cache_is_fresh``).
 """
 
 from __future__ import annotations
@@ -32,11 +32,13 @@ from uavbench.algorithms.base import evolve
 from uavbench.algorithms.shade_kernel import ask_generation, tell_selection
 from uavbench.fused import Iterations
 from uavbench.fused.terrain import cache_is_fresh
+from uavbench.numerics import pairwise
 from uavbench.problems.terrain import kernel as cost_kernel
 from uavbench.problems.terrain.kernel import block_scratch, price_blocks, rows_finite
 
 HERE = Path(__file__).resolve()
-LINKED = (HERE, Path(cost_kernel.__file__).resolve(), Path(shade_kernel.__file__).resolve())
+LINKED = (HERE, Path(cost_kernel.__file__).resolve(), Path(shade_kernel.__file__).resolve(),
+          Path(pairwise.__file__).resolve())
 CACHE = cache_is_fresh(HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256", HERE,
                        LINKED)
 

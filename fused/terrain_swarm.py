@@ -23,8 +23,9 @@ The learners move, are priced and absorbed a block of rows at a time (the cost k
 the algorithms' order (numpy's stream; the self-check of ``uavbench.numerics`` guards them,
 and ``swarm_kernel``'s own self-checks the permutations, the roulette and the row means:
 where one fails, its loop declines and the generic loop runs). These loops link this file,
-``fused/terrain.py``, the cost kernel and ``algorithms/swarm_kernel.py``; numba's cache is
-used while it is known to be compiled against all four (``terrain.cache_is_fresh``).
+``fused/terrain.py``, the cost kernel, ``algorithms/swarm_kernel.py`` and
+``numerics/pairwise.py``; numba's cache is used while it is known to be compiled against all
+five (``terrain.cache_is_fresh``).
 """
 
 from __future__ import annotations
@@ -51,10 +52,12 @@ from uavbench.algorithms.swarm_kernel import (
 )
 from uavbench.fused import Iterations, iterations_left
 from uavbench.fused.terrain import LINKED, cache_is_fresh, move_particle
+from uavbench.numerics import pairwise
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks
 
 HERE = Path(__file__).resolve()
-SOURCES = (HERE, *LINKED, Path(swarm_kernel.__file__).resolve())
+SOURCES = (HERE, *LINKED, Path(swarm_kernel.__file__).resolve(),
+           Path(pairwise.__file__).resolve())
 CACHE = cache_is_fresh(HERE.parent / "__pycache__" / f"{HERE.stem}.sources.sha256", HERE,
                        SOURCES)
 CHUNK = 256  # generations a call at most where the runner sets no iteration limit

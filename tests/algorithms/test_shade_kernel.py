@@ -150,8 +150,10 @@ def test_kernels_off_takes_numpys_path(monkeypatch):
 
 
 def test_a_sum_mismatch_warns_once_and_takes_numpys_path(monkeypatch):
-    monkeypatch.setattr(shade_kernel, "_SUMS", [])
-    monkeypatch.setattr(shade_kernel, "pairwise_sum", lambda a: np.nextafter(np.sum(a), np.inf))
+    from uavbench.numerics import pairwise
+
+    monkeypatch.setattr(pairwise, "_SUMS", [])
+    monkeypatch.setattr(pairwise, "pairwise_sum", lambda a: np.nextafter(np.sum(a), np.inf))
     with pytest.warns(RuntimeWarning, match="np.sum") as caught:
         assert shade.compiled() is None
         assert shade.compiled() is None

@@ -120,3 +120,24 @@ def test_an_unwritable_stamp_compiles_without_the_cache(tmp_path):
     blocked = tmp_path / "file"
     blocked.write_text("")
     assert not terrain.cache_is_fresh(blocked / "stamp", blocked)  # its folder is a file
+
+
+def test_a_linked_file_edited_marks_its_callers_module_modified(tmp_path):
+    # numba keys a file's cache on that file alone: a caller of another file's compiled
+    # function must recompile when that file changes (numerics.linked)
+    import os
+
+    from uavbench.numerics.linked import linked_cache
+
+    module, callee = tmp_path / "caller.py", tmp_path / "callee.py"
+    module.write_text("# calls callee\n")
+    callee.write_text("# version 1\n")
+    assert linked_cache(str(module), callee)
+    assert (tmp_path / "__pycache__" / "caller.sources.sha256").is_file()
+    os.utime(module, ns=(0, 0))
+    assert linked_cache(str(module), callee)
+    assert module.stat().st_mtime_ns == 0  # the same sources: numba's cache stands
+    callee.write_text("# version 2\n")
+    assert linked_cache(str(module), callee)
+    assert module.stat().st_mtime_ns > 0  # numba's trigger: a modified source
+    assert callee.read_text() == "# version 2\n"
