@@ -104,30 +104,44 @@ def move_particle(X, V, Xp, R1, R2, attractor, w, c1, c2, vmax, lower, upper, mi
 
 
 @njit(cache=CACHE)
+def pso_step(X, V, Xp, Jp, attractor, w, c1, c2, vmax, lower, upper, mirror, rng, costs,
+             scratch, kernel):
+    """One synchronous PSO iteration in place up to the personal bests: R1 then R2 drawn
+    (eq. 15) as ``pso.draw_pair`` draws them, every particle moved (eqs. 15-18), the swarm
+    priced into ``costs``, the personal bests kept (eq. 19, strict "<"). False, nothing
+    priced, where a moved particle is not finite (the problem refuses it)."""
+    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
+     zmin, zmax, cp) = kernel
+    x, y, z, out, work = scratch
+    n, dim = X.shape
+    R = rng.random((2, n, dim))
+    finite = True
+    for i in range(n):
+        finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
+                               upper, mirror, i) and finite
+    if not finite:
+        return False
+    price_blocks(X, costs, x, y, z, out, work, spherical, start, end, ncols, nrows,
+                 zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
+    for i in range(n):
+        if costs[i] < Jp[i]:
+            Jp[i] = costs[i]
+            Xp[i, :] = X[i, :]
+    return True
+
+
+@njit(cache=CACHE)
 def _sync_run(X, V, Xp, Jp, attractor, w, damping, c1, c2, vmax, lower, upper, mirror, rng,
               iterations, kernel):
     """``iterations`` synchronous iterations in place: (done, finite, w, costs, bests)."""
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
     n, dim = X.shape
-    x, y, z, out, work = block_scratch(dim)
+    scratch = block_scratch(dim)
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
     for t in range(iterations):
-        # this iteration's randoms, R1 then R2 (eq. 15), as pso.draw_pair draws them
-        R = rng.random((2, n, dim))
-        finite = True
-        for i in range(n):
-            finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
-                                   upper, mirror, i) and finite
-        if not finite:  # the problem refuses a non-finite candidate before pricing any
+        # move, price, personal bests (eqs. 15-19)
+        if not pso_step(X, V, Xp, Jp, attractor, w, c1, c2, vmax, lower, upper, mirror, rng,
+                        costs[t], scratch, kernel):
             return t, False, w, costs[:t], bests[:t]
-        price_blocks(X, costs[t], x, y, z, out, work, spherical, start, end, ncols, nrows,
-                     zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-        # personal bests, eq. (19), strict "<"
-        for i in range(n):
-            if costs[t, i] < Jp[i]:
-                Jp[i] = costs[t, i]
-                Xp[i, :] = X[i, :]
         # global best, eqs. (11a), (12): the first row of least cost; it is the attractor
         first = np.argmin(Jp)
         bests[t] = Jp[first]

@@ -51,7 +51,7 @@ from uavbench.algorithms.swarm_kernel import (
     shuffle,
 )
 from uavbench.fused import Iterations, iterations_left
-from uavbench.fused.terrain import LINKED, cache_is_fresh, move_particle
+from uavbench.fused.terrain import LINKED, cache_is_fresh, pso_step
 from uavbench.numerics import pairwise
 from uavbench.problems.terrain.kernel import BLOCK, block_scratch, price_blocks
 
@@ -72,27 +72,14 @@ def _fwl_run(X, V, Xp, Jp, attractor, best_x, w, damping, c1, c2, vmax, lower, u
              weiszfeld_iterations, tol):
     """``iterations`` FWL-PSO iterations in place: (done, finite, w, costs, bests);
     ``attractor`` is the Fermat-Weber point F, ``best_x`` X_G."""
-    (spherical, start, end, ncols, nrows, zlo, zhi, azimuth_from_y, variant, H, threats,
-     zmin, zmax, cp) = kernel
     n, dim = X.shape
-    x, y, z, out, work = block_scratch(dim)
+    scratch = block_scratch(dim)
     costs, bests = np.empty((iterations, n)), np.empty(iterations)
     for t in range(iterations):
-        # this iteration's randoms, R1 then R2 (eq. 15), as pso.draw_pair draws them
-        R = rng.random((2, n, dim))
-        finite = True
-        for i in range(n):
-            finite = move_particle(X, V, Xp, R[0], R[1], attractor, w, c1, c2, vmax, lower,
-                                   upper, mirror, i) and finite
-        if not finite:  # the problem refuses a non-finite candidate before pricing any
+        # move towards F, price, personal bests (eqs. 15-19), as PSO's
+        if not pso_step(X, V, Xp, Jp, attractor, w, c1, c2, vmax, lower, upper, mirror, rng,
+                        costs[t], scratch, kernel):
             return t, False, w, costs[:t], bests[:t]
-        price_blocks(X, costs[t], x, y, z, out, work, spherical, start, end, ncols, nrows,
-                     zlo, zhi, azimuth_from_y, variant, H, threats, zmin, zmax, cp)
-        # personal bests, eq. (19), strict "<"
-        for i in range(n):
-            if costs[t, i] < Jp[i]:
-                Jp[i] = costs[t, i]
-                Xp[i, :] = X[i, :]
         # X_G, eqs. (11a), (12): the first row of least cost
         first = np.argmin(Jp)
         bests[t] = Jp[first]
