@@ -32,6 +32,8 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from uavbench.checks import check_choice
+from uavbench.experiments import warmup
 from uavbench.experiments.hydra_app import launch, one_line_errors
 from uavbench.experiments.multirun import expand, load_cell
 from uavbench.experiments.specs import execute, make_specs
@@ -43,12 +45,15 @@ PROTOCOL_KEYS = ("budget", "initialisation")  # what a protocol sets
 @hydra.main(version_base="1.3", config_path=CONFIG_SEARCH_PATH, config_name="config")
 @one_line_errors("uavbench run")
 def _main(cfg: DictConfig) -> None:
+    fused = str(cfg.get("fused", "auto"))
+    check_choice("config", "fused", fused, warmup.FUSE_MODES)
     if cfg.get("cell") and cfg.cell.get("index") is not None:
-        run_cell(load_cell(cfg.cell.plan, cfg.cell.index))
+        run_cell(load_cell(cfg.cell.plan, cfg.cell.index), fused)
         return
     task = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
     note = protocol_note(cfg, task)
-    for spec in make_specs(cfg):
+    # a fused loop compiled only where these runs repay it (the same numbers either way)
+    for spec in warmup.plan_fused(make_specs(cfg), 1, fused)[0]:
         row, cached = execute(spec)
         if row is None:
             print(f"{spec['algorithm']} on {spec['problem']['name']} seed {spec['seed']}: "
@@ -57,11 +62,12 @@ def _main(cfg: DictConfig) -> None:
         print(f"{summary_line(row, cached)}; {note}", flush=True)
 
 
-def run_cell(specs: list[dict]) -> None:
+def run_cell(specs: list[dict], fused: str = "auto") -> None:
     """Every run of one planned cell; a failed run does not stop the others, and the job
-    fails at the end, naming how many failed (their tracebacks on stderr)."""
+    fails at the end, naming how many failed (their tracebacks on stderr). ``fused``: as
+    the sweep's option, for this cell's runs (``warmup.plan_fused``)."""
     failed = []
-    for spec in specs:
+    for spec in warmup.plan_fused(specs, 1, fused)[0]:
         label = f"[{spec['algorithm']}/{spec['problem']['name']}/{spec['variant']}]"
         try:
             row, cached = execute(spec)

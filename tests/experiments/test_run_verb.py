@@ -124,3 +124,13 @@ def test_a_missing_or_bad_problem_file_is_one_line_naming_the_field(tmp_path, ve
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and f"error: {field}: " in lines[0] and "mine/" in lines[0], lines
     assert not (tmp_path / "results").exists()
+
+
+def test_run_refuses_an_unknown_fused_mode_in_one_line(tmp_path):
+    done = forked_cli("run", "problem=e1", "algorithm=pso", "fused=sometimes",
+                      f"results_dir={tmp_path}", cwd=tmp_path)
+    assert done.returncode == 2, (done.stdout, done.stderr)
+    lines = done.stderr.strip().splitlines()
+    assert lines == ["uavbench run: error: config.fused: expected one of ['auto', 'always', "
+                     "'never'], got 'sometimes'"]
+    assert not list(tmp_path.iterdir())
