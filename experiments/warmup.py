@@ -8,10 +8,10 @@ on a run and its ETA counts the compile as if every run took that long.
 So the sweep, before its pool starts:
 
 - chooses, with ``fused=auto``, which fused loops to run (``plan_fused``): one the cache
-  holds, or one whose runs save more time than its compile costs (a loop takes 11-25 s to
-  compile on a 2-core VM; 80 table2 runs of GA save some 4 s by it, 6,000 suite runs of
-  DE minutes); the others' runs take the generic loop, the same numbers, and one line
-  names them;
+  holds, or one whose runs save more time than its compile costs (a loop adds some 7.5 s
+  to the warm-up on a 2-core VM; 80 table2_embedded runs of GA save about 3 s by it,
+  6,000 suite runs of DE minutes); the others' runs take the generic loop, the same
+  numbers, and one line names them;
 - says so when the cache is cold (``cold_optimizers``: no stamp of a completed warm-up
   of that group for these kernel sources, numba and Python, beside numba's cache), on
   its first line: ``compiling kernels for pso, de (once per install) ...``;

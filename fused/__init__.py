@@ -52,15 +52,17 @@ FUSED: dict[tuple[str, str], Loop | str] = {
 # (seconds a generation, seconds a row priced), warm, measured on a 2-core AMD EPYC VM over
 # table2_embedded and suite runs (`uavbench bench --protocol` section 3 measures the ratio
 # anew). DE and SPSO's generic loops handle trials or particles one group at a time; the
-# others' one whole population. With ``COMPILE_S``, what compiling one loop costs on the
-# same VM (11-25 s each), a sweep compiles a loop only where its runs repay it
-# (``experiments.warmup.plan_fused``). An algorithm not here is assumed to repay it.
+# others' one whole population. With ``COMPILE_S``, what compiling one more loop costs in a
+# sweep's warm-up on the same VM (37 s for GA's, LL-PSO's, TPCSO's, ACVDEPSO's and
+# FWL-PSO's together; 11-25 s each alone in a fresh process), a sweep compiles a loop only
+# where its runs repay it (``experiments.warmup.plan_fused``). An algorithm not here is
+# assumed to repay it.
 GENERIC_OVERHEAD: dict[str, tuple[float, float]] = {
     "de": (0.0, 15e-6), "spso": (0.0, 130e-6), "ga": (400e-6, 0.0), "pso": (200e-6, 0.0),
     "llso": (330e-6, 0.0), "tpcso": (320e-6, 0.0), "acvdepso": (450e-6, 0.0),
     "fwlpso": (300e-6, 0.0), "lshade": (190e-6, 0.0), "jso": (185e-6, 0.0),
 }
-COMPILE_S = 15.0
+COMPILE_S = 8.0
 
 
 def register(algorithm: str, kind: str, loop: Loop | str,
